@@ -81,13 +81,7 @@ TEST_P(QpBenchFile, WarmStartAlongTrajectoriesMatchesReference) {
   const Totals t = check_file(file, true);
   EXPECT_EQ(t.failures, 0);
   // Warm starts must actually be taken (all but the 20 trajectory starts can be).
-  // OPEN: the CMake ASan+UBSan build (clang) reports 0 warm solves here although every result
-  // is correct (the cold fallback runs); a hand-compiled clang ASan+UBSan build of the same
-  // sources takes 1,980 warm starts. Until that is understood the count is checked only in
-  // builds without AddressSanitizer; the accuracy checks above run everywhere.
-#if !defined(__SANITIZE_ADDRESS__) && !(defined(__has_feature) && __has_feature(address_sanitizer))
   EXPECT_GT(t.warm_solves, 1000);
-#endif
   std::printf("N=%d warm: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g, warm %d\n",
               GetParam(), t.max_vw_error, t.max_objective_error, t.max_kkt, t.warm_solves);
 }
