@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "server/logging/audit_log.hpp"
 #include "server/protocol.hpp"
 
@@ -56,6 +59,12 @@ json requested_value(const Command& cmd) {
 // of heartbeats would drown the trail).
 bool audited(Op op) { return op != Op::GetParams && op != Op::Subscribe && op != Op::Heartbeat; }
 
+// Seconds from `now` until `t`, never negative, rounded to 0.1 s (for display) [s].
+double seconds_until(security::LeaseTime t, security::LeaseTime now) {
+  const double s = std::chrono::duration<double>(t - now).count();
+  return s > 0 ? std::round(s * 10.0) / 10.0 : 0.0;
+}
+
 Command pause_command() {
   Command c;
   c.op = Op::Pause;
@@ -98,6 +107,9 @@ security::Operation operation_of(Op op) {
       return Operation::lease_accept;
     case Op::LeaseDecline:
       return Operation::lease_decline;
+    case Op::LeaseRequest:
+      // Asking needs what taking needs: the operator role.
+      return Operation::lease_acquire;
     case Op::GetParams:
     case Op::Subscribe:
     case Op::Heartbeat:
@@ -127,13 +139,26 @@ std::string AccessGate::roles_of(std::string_view session) const {
 void AccessGate::open(SessionInfo* session) {
   acl_.open(session->id, session->peer, Clock::now());
   session->role = roles_of(session->id);
+  refresh_operator(session->id);
+}
+
+void AccessGate::refresh_operator(std::string_view session) {
+  std::erase_if(operators_, [&](const OperatorSession& o) { return o.session == session; });
+  const auto principal = acl_.principal(session);
+  if (principal && security::has_role(*principal, security::Role::operator_)) {
+    operators_.push_back({std::string(session), principal->name});
+  }
 }
 
 void AccessGate::close(const SessionInfo& session) {
-  if (const auto expiry = acl_.close(session.id, Clock::now())) {
+  const auto now = Clock::now();
+  std::erase_if(operators_, [&](const OperatorSession& o) { return o.session == session.id; });
+  if (request_ && request_->session == session.id) request_.reset();
+  if (const auto expiry = acl_.close(session.id, now)) {
     stop_robot("control lease of " + expiry->holder_name + " ended (" + expiry->reason +
                "): robot paused");
   }
+  prune_request(now);
 }
 
 bool AccessGate::may_watch(const SessionInfo& session) const {
@@ -153,9 +178,23 @@ std::optional<Reply> AccessGate::check_size(std::size_t bytes) const {
 }
 
 void AccessGate::poll() {
-  if (const auto expiry = acl_.poll(Clock::now())) {
+  const auto now = Clock::now();
+  if (const auto expiry = acl_.poll(now)) {
     stop_robot("control lease of " + expiry->holder_name + " expired (" + expiry->reason +
                "): robot paused");
+  }
+  prune_request(now);
+}
+
+void AccessGate::prune_request(Clock::time_point now) {
+  if (!request_) return;
+  const auto& holder = acl_.lease().holder();
+  if (now >= request_->expires) {
+    event("info", request_->name + "'s request for control lapsed");
+    request_.reset();
+  } else if (!holder || holder->session == request_->session) {
+    // Granted, or the lease is free (the requester can simply take it).
+    request_.reset();
   }
 }
 
@@ -166,11 +205,27 @@ std::vector<std::string> AccessGate::take_notices() {
 }
 
 json AccessGate::control_json() const {
-  const auto& holder = acl_.lease().holder();
-  const auto& offer = acl_.lease().pending_offer();
+  const auto now = Clock::now();
+  const auto& lease = acl_.lease();
+  const auto& holder = lease.holder();
+  const auto& offer = lease.pending_offer();
+  const auto expires = lease.expires_at();
+  const bool requested = request_ && now < request_->expires;
+  json operators = json::array();
+  for (const auto& o : operators_) operators.push_back({{"session", o.session}, {"name", o.name}});
+  const auto timeout = std::chrono::duration<double>(lease.config().heartbeat_timeout).count();
   return {{"holder", holder ? json(holder->name) : json(nullptr)},
           {"session", holder ? json(holder->session) : json(nullptr)},
-          {"offer_to", offer ? json(offer->to_session) : json(nullptr)}};
+          {"expires_in", expires ? json(seconds_until(*expires, now)) : json(nullptr)},
+          {"timeout_s", timeout},
+          {"offer_to", offer ? json(offer->to_session) : json(nullptr)},
+          {"offer_to_name", offer ? json(offer->to_name) : json(nullptr)},
+          {"offer_expires_in", offer ? json(seconds_until(offer->expires, now)) : json(nullptr)},
+          {"request_from", requested ? json(request_->session) : json(nullptr)},
+          {"request_name", requested ? json(request_->name) : json(nullptr)},
+          {"request_expires_in",
+           requested ? json(seconds_until(request_->expires, now)) : json(nullptr)},
+          {"operators", std::move(operators)}};
 }
 
 void AccessGate::event(std::string_view level, const std::string& message) {
@@ -239,6 +294,7 @@ Reply AccessGate::handle(const Command& cmd, SessionInfo* session) {
   }
   if (took_control && reply.ok) reply.result["control"] = "acquired";
   audit(*session, cmd, reply, old_value);
+  prune_request(Clock::now());
   return reply;
 }
 
@@ -261,10 +317,21 @@ Reply AccessGate::run_session_op(const Command& cmd, SessionInfo* session) {
       const auto a = acl_.authenticate(session->id, cmd.token);
       if (!a.allowed) return Reply::refused(code_of(a.code), a.message);
       session->role = roles_of(session->id);
+      refresh_operator(session->id);
       return Reply::accepted({{"name", acl_.display_name(session->id)}, {"roles", session->role}});
     }
     case Op::Heartbeat:
       return Reply::accepted({{"control", acl_.lease().is_holder(session->id)}});
+    case Op::LeaseRequest:
+      return request_control(*session, now);
+    case Op::LeaseHandover:
+      if (request_ && request_->session == cmd.target && now < request_->expires) {
+        return hand_over_to_requester(*session, now);
+      }
+      break;
+    case Op::LeaseDecline:
+      if (auto reply = decline_request(*session)) return *reply;
+      break;
     default:
       break;
   }
@@ -277,6 +344,64 @@ Reply AccessGate::run_session_op(const Command& cmd, SessionInfo* session) {
                     : outcome.message);
   if (outcome.stop_robot) stop_robot("nobody is in control: robot paused");
   return Reply::accepted({{"message", outcome.message}, {"control", control_json()}});
+}
+
+Reply AccessGate::request_control(const SessionInfo& session, Clock::time_point now) {
+  const auto& holder = acl_.lease().holder();
+  const std::string me = acl_.display_name(session.id);
+  if (!holder) {
+    return Reply::refused(ErrorCode::NotAllowed,
+                          "nobody holds control: take it (lease_acquire) instead of asking");
+  }
+  if (holder->session == session.id) {
+    return Reply::refused(ErrorCode::NotAllowed, "this session already holds control");
+  }
+  if (request_ && request_->session != session.id && now < request_->expires) {
+    return Reply::refused(ErrorCode::Busy, request_->name + " has already asked " + holder->name +
+                                               " for control; wait for the answer");
+  }
+  const bool renewed = request_.has_value();
+  request_ = ControlRequest{session.id, me, now + acl_.lease().config().offer_timeout};
+  if (!renewed) event("info", me + " asks " + holder->name + " for control");
+  return Reply::accepted(
+      {{"message", "asked " + holder->name + " for control"}, {"control", control_json()}});
+}
+
+Reply AccessGate::hand_over_to_requester(const SessionInfo& session, Clock::time_point now) {
+  // The request is the receiver's consent (given less than offer_timeout ago): offer and
+  // accept in one step, so control passes without a gap and without a second click.
+  const ControlRequest request = *request_;
+  const auto offered =
+      acl_.lease_request(session.id, Operation::lease_handover, request.session, now);
+  if (offered.status != security::LeaseStatus::ok) {
+    return Reply::refused(code_of(offered.status), offered.message);
+  }
+  const auto accepted = acl_.lease_request(request.session, Operation::lease_accept, {}, now);
+  if (accepted.status != security::LeaseStatus::ok) {
+    return Reply::refused(code_of(accepted.status), accepted.message);
+  }
+  request_.reset();
+  event("info", accepted.message + " (on request)");
+  return Reply::accepted({{"message", accepted.message}, {"control", control_json()}});
+}
+
+std::optional<Reply> AccessGate::decline_request(const SessionInfo& session) {
+  // An offer addressed to this session is what lease_decline is for; only without one does
+  // it answer (holder) or withdraw (requester) a request.
+  const auto& offer = acl_.lease().pending_offer();
+  if (!request_ || (offer && offer->to_session == session.id)) return std::nullopt;
+  std::string message;
+  if (acl_.lease().is_holder(session.id)) {
+    message =
+        acl_.display_name(session.id) + " keeps control: " + request_->name + "'s request declined";
+  } else if (request_->session == session.id) {
+    message = request_->name + " withdrew the request for control";
+  } else {
+    return std::nullopt;
+  }
+  request_.reset();
+  event("info", message);
+  return Reply::accepted({{"message", message}, {"control", control_json()}});
 }
 
 std::optional<Reply> AccessGate::check_http_watch(const SessionInfo& request,

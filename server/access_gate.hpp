@@ -64,13 +64,33 @@ class AccessGate {
   /// Events (serialised "event" messages) produced since the last call, for broadcasting.
   std::vector<std::string> take_notices();
 
-  /// {"holder": name|null, "session": id|null, "offer_to": id|null} for hello and state.
+  /// The "control" object of hello and state: holder, offer, request, expiry times and the
+  /// operator sessions a holder may hand over to (docs/api.md, "Access control").
   nlohmann::json control_json() const;
 
  private:
   using Clock = security::LeaseClock;
 
+  /// A non-holder operator's "please hand control to me"; it is also that session's consent,
+  /// so a handover to it completes at once while the request is open.
+  struct ControlRequest {
+    std::string session;
+    std::string name;
+    Clock::time_point expires;
+  };
+  /// A connected session whose principal has the operator role.
+  struct OperatorSession {
+    std::string session;
+    std::string name;
+  };
+
   Reply run_session_op(const Command& cmd, SessionInfo* session);
+  Reply request_control(const SessionInfo& session, Clock::time_point now);
+  Reply hand_over_to_requester(const SessionInfo& session, Clock::time_point now);
+  std::optional<Reply> decline_request(const SessionInfo& session);
+  /// Drops a request that lapsed, was granted, or has nobody left to ask.
+  void prune_request(Clock::time_point now);
+  void refresh_operator(std::string_view session);
   Reply execute_checked(const Command& cmd, const SessionInfo& session);
   void stop_robot(const std::string& why);
   void event(std::string_view level, const std::string& message);
@@ -82,6 +102,8 @@ class AccessGate {
   security::AccessController& acl_;
   logging::AuditLog* audit_;
   std::vector<std::string> notices_;
+  std::optional<ControlRequest> request_;
+  std::vector<OperatorSession> operators_;  // in connection order; kept small (operators only)
   Clock::time_point started_{Clock::now()};
 };
 

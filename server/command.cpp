@@ -36,6 +36,7 @@ constexpr OpName kOps[] = {
     {protocol::op::kLeaseHandover, Op::LeaseHandover},
     {protocol::op::kLeaseAccept, Op::LeaseAccept},
     {protocol::op::kLeaseDecline, Op::LeaseDecline},
+    {protocol::op::kLeaseRequest, Op::LeaseRequest},
 };
 
 CommandError error(ErrorCode code, std::string message, const json& id = nullptr,
@@ -102,6 +103,7 @@ bool is_session_op(Op op) {
     case Op::LeaseHandover:
     case Op::LeaseAccept:
     case Op::LeaseDecline:
+    case Op::LeaseRequest:
       return true;
     default:
       return false;
@@ -300,6 +302,7 @@ ParseResult parse_command_json(const json& message) {
     case Op::LeaseRelease:
     case Op::LeaseAccept:
     case Op::LeaseDecline:
+    case Op::LeaseRequest:
     case Op::Cancel:
     case Op::Pause:
     case Op::Resume:

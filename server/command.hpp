@@ -34,7 +34,8 @@ enum class Op {
   LeaseRelease,   ///< give it up (the robot stops: nobody is in control)
   LeaseHandover,  ///< offer it to session `target`
   LeaseAccept,    ///< accept an offer
-  LeaseDecline,   ///< decline an offer
+  LeaseDecline,   ///< decline an offer (or, by the holder, a request; by the requester: withdraw)
+  LeaseRequest,   ///< ask the holder for control (the holder answers with a handover)
 };
 
 /// True for the ops the network front end handles with the access controller itself (they

@@ -50,6 +50,7 @@ inline constexpr std::string_view kLeaseRelease = "lease_release";
 inline constexpr std::string_view kLeaseHandover = "lease_handover";
 inline constexpr std::string_view kLeaseAccept = "lease_accept";
 inline constexpr std::string_view kLeaseDecline = "lease_decline";
+inline constexpr std::string_view kLeaseRequest = "lease_request";
 }  // namespace op
 
 namespace type {

@@ -311,6 +311,7 @@ Reply Runtime::Impl::execute(const Command& cmd) {
     case Op::LeaseHandover:
     case Op::LeaseAccept:
     case Op::LeaseDecline:
+    case Op::LeaseRequest:
       return Reply::refused(ErrorCode::Unavailable,
                             "access control is handled by the network front end");
   }

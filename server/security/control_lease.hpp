@@ -116,6 +116,11 @@ class ControlLease {
   const std::optional<LeaseOffer>& pending_offer() const { return offer_; }
   /// True if `session` holds the lease.
   bool is_holder(std::string_view session) const;
+  /// When the holder's lease lapses if it stays silent from now on (nullopt: nobody holds it).
+  std::optional<LeaseTime> expires_at() const {
+    if (!holder_) return std::nullopt;
+    return last_activity_ + config_.heartbeat_timeout;
+  }
 
   /// Engages the emergency stop. Anyone connected may; `name` is who, for display and audit.
   void engage_estop(std::string_view name, std::string_view reason);

@@ -63,6 +63,15 @@ TEST(Command, EveryOpOfTheProtocolParses) {
             "maps/default/map.yaml");
   EXPECT_EQ(ok(R"({"op":"set_initial_pose","pose":{"x":1,"y":1,"yaw":0}})").op, Op::SetInitialPose);
   EXPECT_DOUBLE_EQ(ok(R"({"op":"subscribe","rate_hz":5})").rate_hz, 5.0);
+  EXPECT_EQ(ok(R"({"op":"lease_request"})").op, Op::LeaseRequest);
+  EXPECT_TRUE(is_session_op(Op::LeaseRequest));
+  EXPECT_EQ(to_string(Op::LeaseRequest), "lease_request");
+}
+
+TEST(Command, LeaseRequestTakesNoFields) {
+  const CommandError e = bad(R"({"op":"lease_request","to":"s1"})");
+  EXPECT_EQ(e.code, ErrorCode::InvalidField);
+  EXPECT_THAT(e.message, HasSubstr("unknown field 'to'"));
 }
 
 TEST(Command, MalformedJson) {

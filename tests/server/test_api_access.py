@@ -150,10 +150,63 @@ class LeaseOnLoopback(unittest.TestCase):
         err = a.request({"op": "lease_handover", "to": "s-nonexistent"})
         self.assertEqual(err["type"], "error")
 
+    def test_a_request_is_shown_to_the_holder_and_a_handover_grants_it_at_once(self):
+        a = self.connect()
+        b = self.connect()
+        c = self.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        s = a.latest_state(where=lambda s: s["control"]["session"] == a.hello["session"])
+        self.assertIn({"session": b.hello["session"], "name": "local"}, s["control"]["operators"])
+        self.assertGreater(s["control"]["expires_in"], 0)
+        self.assertLessEqual(s["control"]["expires_in"], s["control"]["timeout_s"])
+        ack = b.request({"op": "lease_request"})
+        self.assertEqual(ack["type"], "ack", ack)
+        s = a.latest_state(where=lambda s: s["control"]["request_from"] == b.hello["session"])
+        self.assertEqual(s["control"]["request_name"], "local")
+        self.assertGreater(s["control"]["request_expires_in"], 0)
+        # One open request at a time; the holder cannot ask itself.
+        err = c.request({"op": "lease_request"})
+        self.assertEqual(err["code"], "busy", err)
+        self.assertIn("already asked", err["message"])
+        self.assertEqual(a.request({"op": "lease_request"})["code"], "not_allowed")
+        # The request is b's consent: the handover completes without lease_accept.
+        ack = a.request({"op": "lease_handover", "to": b.hello["session"]})
+        self.assertEqual(ack["type"], "ack", ack)
+        self.assertEqual(ack["result"]["control"]["session"], b.hello["session"])
+        s = c.latest_state(where=lambda s: s["control"]["session"] == b.hello["session"])
+        self.assertIsNone(s["control"]["request_from"])
+        self.assertIsNone(s["control"]["offer_to"])
+        # Without a request, a handover is still only an offer.
+        ack = b.request({"op": "lease_handover", "to": c.hello["session"]})
+        self.assertEqual(ack["result"]["control"]["session"], b.hello["session"])
+        self.assertEqual(ack["result"]["control"]["offer_to"], c.hello["session"])
+
+    def test_holder_declines_a_request_and_a_requester_may_withdraw(self):
+        a = self.connect()
+        b = self.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        ack = a.request({"op": "lease_decline"})
+        self.assertEqual(ack["type"], "ack", ack)
+        self.assertIn("keeps control", ack["result"]["message"])
+        s = b.latest_state(where=lambda s: s["control"]["request_from"] is None)
+        self.assertEqual(s["control"]["session"], a.hello["session"])
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        ack = b.request({"op": "lease_decline"})
+        self.assertIn("withdrew", ack["result"]["message"])
+        # Nothing left to decline.
+        self.assertEqual(b.request({"op": "lease_decline"})["code"], "not_allowed")
+        # A request while the lease is free is refused: take it instead.
+        self.assertEqual(a.request({"op": "lease_release"})["type"], "ack")
+        err = b.request({"op": "lease_request"})
+        self.assertEqual(err["code"], "not_allowed", err)
+        self.assertIn("lease_acquire", err["message"])
+
     def test_lease_op_fields_are_validated(self):
         a = self.connect()
         for bad in ({"op": "lease_handover"}, {"op": "lease_handover", "to": 3},
-                    {"op": "auth"}, {"op": "auth", "token": ""}, {"op": "lease_acquire", "x": 1}):
+                    {"op": "auth"}, {"op": "auth", "token": ""}, {"op": "lease_acquire", "x": 1},
+                    {"op": "lease_request", "to": "s1"}):
             err = a.request(bad)
             self.assertEqual(err["type"], "error", bad)
             self.assertEqual(err["code"], "invalid_field", bad)
