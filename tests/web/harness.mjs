@@ -108,19 +108,19 @@ export async function screenshot(page, name) {
 }
 
 /** HTTP JSON helper against the server; throws on non-2xx with the server's error body. */
-export async function http(base, path, { method = 'GET', body } = {}) {
-  const r = await fetch(new URL(path, base), {
-    // The server refuses any POST that is not declared JSON (cross-site request protection).
-    method, headers: method === 'POST' || body ? { 'content-type': 'application/json' } : {}, body: body ? JSON.stringify(body) : undefined,
-  });
+export async function http(base, path, { method = 'GET', body, token } = {}) {
+  // The server refuses any POST that is not declared JSON (cross-site request protection).
+  const headers = method === 'POST' || body ? { 'content-type': 'application/json' } : {};
+  if (token) headers.authorization = `Bearer ${token}`; // with --tokens every request needs one
+  const r = await fetch(new URL(path, base), { method, headers, body: body ? JSON.stringify(body) : undefined });
   const text = await r.text();
   if (!r.ok) throw new Error(`${method} ${path}: HTTP ${r.status} ${text}`);
   return text ? JSON.parse(text) : {};
 }
 
 /** Parameter values from GET /api/v1/params, whether bare or wrapped in {"values": ...}. */
-export async function serverParams(base) {
-  const p = await http(base, '/api/v1/params');
+export async function serverParams(base, token) {
+  const p = await http(base, '/api/v1/params', { token });
   return p.values && typeof p.values === 'object' ? p.values : p;
 }
 

@@ -127,9 +127,10 @@ export async function drawnCentroid({ layer, key }) {
 
 /**
  * A goal in open space: free cells within `clearance` [m] all round, between minDist and maxDist
- * [m] from the robot, with a straight free corridor to it. Returns {x, y} or null.
+ * [m] from the robot, with a straight free corridor to it. Returns {x, y} or null. `token`: the
+ * bearer token when the server requires one.
  */
-export async function findOpenGoal({ seed, minDist, maxDist, clearance }) {
+export async function findOpenGoal({ seed, minDist, maxDist, clearance, token }) {
   let a = seed >>> 0;
   const rand = () => {
     a = (a + 0x6d2b79f5) >>> 0;
@@ -137,9 +138,10 @@ export async function findOpenGoal({ seed, minDist, maxDist, clearance }) {
     t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
     return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
   };
-  const meta = await (await fetch('/api/v1/map')).json();
-  const state = await (await fetch('/api/v1/state')).json();
-  const bmp = await createImageBitmap(await (await fetch(meta.image)).blob());
+  const headers = token ? { authorization: `Bearer ${token}` } : {}; // a server with --tokens
+  const meta = await (await fetch('/api/v1/map', { headers })).json();
+  const state = await (await fetch('/api/v1/state', { headers })).json();
+  const bmp = await createImageBitmap(await (await fetch(meta.image, { headers })).blob());
   const W = bmp.width, H = bmp.height;
   const ctx = new OffscreenCanvas(W, H).getContext('2d');
   ctx.drawImage(bmp, 0, 0);

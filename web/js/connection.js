@@ -73,6 +73,24 @@ export class Connection extends EventTarget {
     });
   }
 
+  /** Asks for the state stream at this page's rate (after hello, or after signing in). */
+  subscribe() {
+    if (this.#ws?.readyState === WebSocket.OPEN) this.#ws.send(JSON.stringify({ op: 'subscribe', rate_hz: this.#subscribeHz }));
+  }
+
+  /** Drops the connection and opens a new one at once (a new session, e.g. after signing out). */
+  restart() {
+    const ws = this.#ws;
+    if (ws) {
+      this.#onClose(ws);
+      ws.onclose = null;
+      ws.close();
+    }
+    this.#attempt = 0;
+    clearTimeout(this.#retryTimer);
+    this.#open();
+  }
+
   #open() {
     clearTimeout(this.#retryTimer);
     let ws;
@@ -104,7 +122,8 @@ export class Connection extends EventTarget {
       this.hello = msg;
       this.#attempt = 0;
       this.#setStatus(Status.CONNECTED);
-      this.#ws.send(JSON.stringify({ op: 'subscribe', rate_hz: this.#subscribeHz }));
+      // With a token file a stranger may not watch: subscribe after the auth ack (subscribe()).
+      if (msg.auth_required !== true) this.subscribe();
     } else if ((msg.type === 'ack' || msg.type === 'error') && this.#pending.has(msg.id)) {
       const p = this.#pending.get(msg.id);
       this.#pending.delete(msg.id);

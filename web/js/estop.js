@@ -11,13 +11,19 @@ export class EstopControl {
   #release;
   #conn;
   #log;
+  #headers;
+  #releaseWhy = ''; // why this page may not release the stop ('' = it may)
+  #releaseLabel = 'Release';
+  #connected = false;
   engaged = false;
 
-  constructor(button, release, connection, log) {
+  /** headers() gives extra HTTP headers for the fallback path (the bearer token, if signed in). */
+  constructor(button, release, connection, log, { headers = () => ({}) } = {}) {
     this.#button = button;
     this.#release = release;
     this.#conn = connection;
     this.#log = log;
+    this.#headers = headers;
     button.addEventListener('click', () => this.stop('operator: stop button'));
     release.addEventListener('click', () => this.#releaseStop());
     // Capture phase, before any focused control: Space must stop, not toggle a checkbox or scroll.
@@ -52,13 +58,32 @@ export class EstopControl {
 
   async #httpStop(reason) {
     try {
-      const r = await fetch('/api/v1/estop', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ reason }) });
+      const r = await fetch('/api/v1/estop', { method: 'POST', headers: { 'content-type': 'application/json', ...this.#headers() }, body: JSON.stringify({ reason }) });
       if (r.ok) this.#log('warn', 'estop sent over HTTP (WebSocket did not confirm in time)');
       return r.ok;
     } catch (e) {
       this.#log('error', `estop over HTTP failed: ${e.message}`);
       return false;
     }
+  }
+
+  /**
+   * Who may release: only the control holder (or whoever takes the free lease by releasing).
+   * why = '' if this page may; label says who may, on the button itself.
+   */
+  setReleaseRule(why, label) {
+    if (why === this.#releaseWhy && label === this.#releaseLabel) return;
+    this.#releaseWhy = why;
+    this.#releaseLabel = label;
+    this.#renderRelease();
+  }
+
+  #renderRelease() {
+    const r = this.#release;
+    r.disabled = !this.engaged || !this.#connected || this.#releaseWhy !== '';
+    if (r.textContent !== this.#releaseLabel) r.textContent = this.#releaseLabel;
+    r.title = !this.engaged ? 'Release the emergency stop (not engaged)'
+      : this.#releaseWhy ? `Release the emergency stop: ${this.#releaseWhy}` : 'Release the emergency stop (a deliberate click; no key)';
   }
 
   async #releaseStop() {
@@ -73,7 +98,8 @@ export class EstopControl {
   /** From each state frame: banner, button states, page title. */
   show(engaged, reason, connected) {
     this.engaged = engaged;
-    this.#release.disabled = !engaged || !connected;
+    this.#connected = connected;
+    this.#renderRelease();
     document.body.classList.toggle('estop', engaged);
     const banner = document.getElementById('estop-banner');
     banner.hidden = !engaged;

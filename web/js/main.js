@@ -19,9 +19,13 @@ import { StatusPanel } from './status_panel.js';
 import { EventLog } from './event_log.js';
 import { MissionPanel } from './mission_panel.js';
 import { EstopControl } from './estop.js';
+import { AccessState } from './access.js';
+import { ControlPanel, gate } from './control_panel.js';
 
 const STALE_AFTER_S = 1.0; // [s] no state frame for this long: robot greyed, status says stale
 const NOTICE_MS = 6000; // how long a refusal stays over the map
+const HEARTBEAT_MS = 1000; // while in control: "still here" (docs/security.md asks for >= 1 Hz)
+const TOKEN_KEY = 'safenav.token'; // sessionStorage: this tab only, gone when the browser session ends
 const $ = (id) => document.getElementById(id);
 
 /** Everything the layers draw from. */
@@ -41,7 +45,11 @@ const log = new EventLog($('log'), $('log-clear'));
 const conn = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
 const status = new StatusPanel($('status'));
 const params = new ParamsPanel($('params'), $('params-status'), conn, (level, text) => log.add(level, text));
-const estop = new EstopControl($('estop-btn'), $('release-btn'), conn, (level, text) => log.add(level, text));
+// ---- sign-in: the token lives in sessionStorage only (never logged, never in a URL) -------
+const storedToken = () => sessionStorage.getItem(TOKEN_KEY) ?? '';
+const authHeaders = () => (storedToken() ? { authorization: `Bearer ${storedToken()}` } : {});
+const access = new AccessState();
+const estop = new EstopControl($('estop-btn'), $('release-btn'), conn, (level, text) => log.add(level, text), { headers: authHeaders });
 
 let fitPending = true; // fit the view once the first map (or a changed map) is drawn
 const mapLayer = new MapLayer((message) => {
@@ -51,6 +59,7 @@ const mapLayer = new MapLayer((message) => {
   fitPending = false;
   scene.invalidate('map');
 });
+mapLayer.requestHeaders = authHeaders;
 for (const layer of [mapLayer, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
 const inputCanvas = scene.addLayer(previewLayer, { className: 'input' });
 
@@ -84,9 +93,17 @@ const fmtPose = (p) => `(${p.x.toFixed(2)}, ${p.y.toFixed(2)}, ${((p.yaw * 180) 
 const missionPanel = new MissionPanel({ list: $('mission-list'), send: $('mission-send'), clear: $('mission-clear') }, model,
   (goals) => command('mission', { goals }, `mission of ${goals.length} waypoints sent`), () => scene.invalidate('mission'));
 
+const POSE_OP = { goal: 'goal', waypoint: 'mission', pose: 'set_initial_pose' };
 const input = new MapInput(inputCanvas, view, {
   onPose: (kind, pose) => {
     const p = { x: pose.x, y: pose.y, yaw: pose.yaw };
+    // Refused here with the reason (nothing sent) rather than by a round trip to the server.
+    const why = access.why(POSE_OP[kind]);
+    if (why) {
+      notice('warn', `${kind === 'waypoint' ? 'mission waypoint' : kind} not set: ${why}`);
+      log.add('warn', `${kind} not sent: ${why}`);
+      return;
+    }
     if (kind === 'waypoint') missionPanel.add(p);
     else if (kind === 'pose') command('set_initial_pose', { pose: p }, `initial pose set to ${fmtPose(p)}`);
     else command('goal', { pose: p }, `goal sent ${fmtPose(p)}`);
@@ -136,10 +153,73 @@ function chip(id, text, level) {
   el.dataset.level = level;
 }
 
+// ---- access: who am I, who drives, which controls are open to this page ------------------
+async function signIn(token) {
+  try {
+    const result = await conn.request('auth', { token });
+    sessionStorage.setItem(TOKEN_KEY, token);
+    access.onAuth(result);
+    log.add('info', `signed in as ${access.name} (${[...access.roles].join(', ') || 'no role'})`);
+    status.setConnection(Status.CONNECTED, { ...conn.hello, role: result.roles });
+    if (result.params_schema) params.setSchema(result.params_schema);
+    params.setEnabled(true);
+    if (result.map) {
+      fitPending ||= mapLayer.meta?.image !== result.map.image;
+      mapLayer.setMap(result.map);
+    }
+    conn.subscribe();
+    applyAccess();
+    return '';
+  } catch (e) {
+    sessionStorage.removeItem(TOKEN_KEY);
+    log.add('error', `sign-in refused: ${e.message}`);
+    applyAccess();
+    return e.message;
+  }
+}
+
+function signOut() {
+  sessionStorage.removeItem(TOKEN_KEY);
+  log.add('info', 'signed out: reconnecting without a token');
+  conn.restart();
+}
+
+const controlPanel = new ControlPanel(access, { act: (op, fields, describe) => command(op, fields, describe).catch(() => {}), signIn, signOut });
+
+const TITLES = {
+  goal: 'Goal tool (G): click sets a goal, click-and-drag sets its heading, shift-click adds a mission waypoint',
+  pose: 'Initial pose tool (I): click-and-drag tells the robot where it is',
+  pause: 'Pause the current goal or mission',
+  resume: 'Resume a paused goal or mission',
+  cancel: 'Cancel the current goal or mission',
+};
+
+/** Disables (never hides) every control this page may not use now, with the reason as tooltip. */
+function applyAccess() {
+  controlPanel.render();
+  gate(document.querySelector('.tool[data-tool="goal"]'), access.why('goal'), TITLES.goal);
+  gate(document.querySelector('.tool[data-tool="pose"]'), access.why('set_initial_pose'), TITLES.pose);
+  gate($('pause-btn'), access.why('pause'), TITLES.pause);
+  gate($('resume-btn'), access.why('resume'), TITLES.resume);
+  gate($('cancel-btn'), access.why('cancel'), TITLES.cancel);
+  missionPanel.setLocked(access.why('mission'));
+  params.setLocked(access.connected ? access.why('set_params') : '');
+  stack.classList.toggle('view-only', access.connected && access.why('goal') !== '');
+  const releaseWhy = access.why('release');
+  const label = releaseWhy === '' ? (access.inControl ? 'Release' : 'Release (takes control)')
+    : access.otherInControl ? `Release: ${access.holder} only` : 'Release: operator in control only';
+  estop.setReleaseRule(releaseWhy, label);
+}
+
+setInterval(() => {
+  if (access.inControl && conn.isOpen) conn.request('heartbeat').catch(() => {});
+}, HEARTBEAT_MS);
+
 let wasConnected = false;
 conn.addEventListener('status', (e) => {
   const { status: s, retryInMs } = e.detail;
   const connected = s === Status.CONNECTED;
+  if (!connected) access.onDisconnect();
   chip('conn-status', connected ? 'connected' : s === Status.RECONNECTING ? `reconnecting in ${(retryInMs / 1000).toFixed(1)} s` : s,
     connected ? 'ok' : 'error');
   status.setConnection(s, conn.hello);
@@ -149,13 +229,22 @@ conn.addEventListener('status', (e) => {
   estop.show(estop.engaged, model.state?.estop?.reason ?? '', connected);
   if (wasConnected && !connected) log.add('error', 'connection to the server lost: reconnecting');
   wasConnected = connected;
+  applyAccess();
 });
 
 conn.addEventListener('hello', (e) => {
   const h = e.detail;
   log.add('info', `connected to ${h.server ?? 'server'} (protocol ${h.protocol}, session ${h.session ?? '?'}, role ${h.role ?? '?'})`);
   if (h.protocol !== 1) log.add('warn', `server speaks protocol ${h.protocol}; this UI was written for protocol 1`);
+  access.onHello(h);
   status.setConnection(Status.CONNECTED, h);
+  applyAccess();
+  if (h.auth_required) {
+    // No map, parameters or state for a stranger: sign in with the tab's token, or ask for one.
+    if (storedToken()) signIn(storedToken()).then((refusal) => refusal && controlPanel.showSignInError(`stored token refused: ${refusal}`));
+    else notice('warn', 'this server requires a token: sign in (Access panel) to watch and drive; STOP works without one');
+    return;
+  }
   params.setSchema(h.params_schema);
   params.setEnabled(true);
   // A reconnect may be to a restarted server with another map: always reload it.
@@ -193,6 +282,8 @@ conn.addEventListener('state', (e) => {
     layers.push('scan');
   }
   scene.invalidate(...layers);
+  access.onControl(s.control);
+  applyAccess();
   status.setState(s);
   missionPanel.showProgress($('mission-progress'), s);
   plots?.push(s);
@@ -228,5 +319,5 @@ import('./plots.js').then(({ Plots }) => {
 });
 
 // Handle for tests and the browser console (read-only use).
-window.safenav = { view, model, scene, mapLayer, conn, colors };
+window.safenav = { view, model, scene, mapLayer, conn, colors, access };
 conn.start();

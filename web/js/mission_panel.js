@@ -9,6 +9,7 @@ export class MissionPanel {
   #clear;
   #model;
   #changed;
+  #locked = ''; // why a mission cannot be sent now ('' = it can)
 
   /** sendMission(goals) returns a promise; changed() redraws the map layer. */
   constructor({ list, send, clear }, model, sendMission, changed) {
@@ -45,6 +46,13 @@ export class MissionPanel {
     if (el.textContent !== text) el.textContent = text;
   }
 
+  /** Why sending is not possible now (role or control lease); '' enables it again. */
+  setLocked(why) {
+    if (why === this.#locked) return;
+    this.#locked = why;
+    this.render();
+  }
+
   add(pose) {
     this.#model.mission.draft.push({ x: pose.x, y: pose.y, yaw: pose.yaw });
     this.render();
@@ -68,7 +76,8 @@ export class MissionPanel {
       li.append(text, remove);
       return li;
     }));
-    this.#send.disabled = draft.length === 0;
+    this.#send.disabled = draft.length === 0 || this.#locked !== '';
+    this.#send.title = this.#locked ? `Send the mission: ${this.#locked}` : 'Send the waypoints to the server as one mission';
     this.#clear.disabled = draft.length === 0;
     this.#send.textContent = draft.length ? `Send mission (${draft.length})` : 'Send mission';
     this.#changed();

@@ -88,6 +88,8 @@ export class ParamsPanel {
   #conn;
   #log;
   #rows = new Map(); // name -> ParamRow
+  #enabled = false; // connected
+  #locked = ''; // why this page may not change parameters now ('' = it may)
 
   /** log(level, message) reports to the event log. */
   constructor(form, status, connection, log) {
@@ -109,6 +111,7 @@ export class ParamsPanel {
       this.#form.append(...row.elements());
     }
     this.#status.textContent = usable.length ? '' : 'the server offers no tunable parameters';
+    this.setEnabled(this.#enabled);
   }
 
   /** Server's values (params broadcast or GET): they are the truth; pending rows matching them are confirmed. */
@@ -127,11 +130,22 @@ export class ParamsPanel {
   }
 
   setEnabled(enabled) {
+    this.#enabled = enabled;
     for (const row of this.#rows.values()) {
-      for (const el of [row.slider, row.number, row.reset]) el.disabled = !enabled;
+      for (const el of [row.slider, row.number, row.reset]) {
+        el.disabled = !enabled || this.#locked !== '';
+        el.title = this.#locked ? `${row.label.title}\n\nread-only: ${this.#locked}` : row.label.title;
+      }
     }
     if (!enabled && this.#rows.size) this.#status.textContent = 'not connected: values may be out of date';
-    else if (this.#rows.size) this.#status.textContent = '';
+    else if (this.#rows.size) this.#status.textContent = this.#locked ? `read-only: ${this.#locked}` : '';
+  }
+
+  /** Why parameters cannot be changed now (role, lease); '' allows it. The values stay visible. */
+  setLocked(why) {
+    if (why === this.#locked) return;
+    this.#locked = why;
+    this.setEnabled(this.#enabled);
   }
 
   async #commit(row, value) {

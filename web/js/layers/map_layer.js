@@ -9,6 +9,7 @@ export class MapLayer {
   loads = 0; // images decoded so far (a reconnect reloads: the server may have restarted with another map)
   #image = null; // OffscreenCanvas holding the decoded map
   #loading = 0; // token of the newest load, so a slow old load cannot overwrite a newer one
+  requestHeaders = () => ({}); // extra headers for the image request (the bearer token when signed in)
 
   /** onChange(status) is called with '' when drawn-ready or with a message for the operator. */
   constructor(onChange) {
@@ -24,7 +25,7 @@ export class MapLayer {
     }
     this.onChange('loading map…');
     try {
-      const response = await fetch(meta.image, { cache: 'no-cache' });
+      const response = await fetch(meta.image, { cache: 'no-cache', headers: this.requestHeaders() });
       if (!response.ok) throw new Error(`HTTP ${response.status} for ${meta.image}`);
       const bitmap = await createImageBitmap(await response.blob());
       if (token !== this.#loading) return;
