@@ -1,5 +1,6 @@
 // Browser-free checks of the UI's pure modules under node: the view transform (REP-103 y up,
-// round trips, zoom about a point, fit) and the plots' sample buffer (against a plain array).
+// round trips, zoom about a point, fit), the plots' sample buffer (against a plain array) and the
+// access mirror (against the access table of docs/security.md, restated in the test).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { View } from '../../web/js/view.js';
@@ -94,4 +95,70 @@ test('series buffer keeps the newest samples in order and finds a time window', 
   }
   buf.clear();
   assert.equal(buf.since(-Infinity)[0].length, 0);
+});
+
+// ---- access.js against the access table of docs/security.md --------------------------------
+// The table, restated here: who may do what, and what the control lease must look like.
+// lease: 'holder' = must hold it (a free lease is taken by the command itself), 'mine-or-free' =
+// nobody else may hold it, 'none' = does not matter.
+const TABLE = {
+  goal: ['operator', 'holder'], mission: ['operator', 'holder'], resume: ['operator', 'holder'],
+  set_initial_pose: ['operator', 'holder'], release: ['operator', 'holder'],
+  cancel: ['operator', 'none'], pause: ['operator', 'none'],
+  set_params: ['tuner', 'mine-or-free'], load_map: ['tuner', 'mine-or-free'],
+  lease_release: ['operator', 'must-hold'], lease_handover: ['operator', 'must-hold'],
+};
+
+test('access: every op allowed exactly as the access table says, with a reason naming the rule', async () => {
+  const { AccessState, parseRoles } = await import('../../web/js/access.js');
+  assert.deepEqual([...parseRoles('operator,tuner')], ['operator', 'tuner']);
+  assert.deepEqual([...parseRoles('unauthenticated')], []);
+  const roleSets = [[], ['viewer'], ['operator'], ['tuner'], ['operator', 'tuner'], ['viewer', 'operator', 'tuner']];
+  const leases = { free: null, mine: 's1', other: 's9' };
+  for (const roles of roleSets) {
+    for (const [lease, holderSession] of Object.entries(leases)) {
+      const a = new AccessState();
+      a.onHello({ type: 'hello', session: 's1', auth_required: true, control: null });
+      assert.equal(a.why('estop'), '', 'a stranger may always stop');
+      assert.match(a.why('goal'), /sign in/);
+      a.onAuth({ name: 'pat', roles: roles.join(',') });
+      a.onControl(holderSession ? { holder: holderSession === 's1' ? 'pat' : 'kim', session: holderSession } : { holder: null, session: null });
+      const what = `roles [${roles}] lease ${lease}`;
+      assert.equal(a.why('estop'), '', `${what}: estop`);
+      for (const [op, [role, rule]] of Object.entries(TABLE)) {
+        const roleOk = roles.includes(role);
+        const leaseOk = rule === 'none' || (rule === 'must-hold' ? lease === 'mine' : lease !== 'other');
+        const why = a.why(op);
+        assert.equal(why === '', roleOk && leaseOk, `${what}: ${op} -> "${why}"`);
+        if (!roleOk) assert.match(why, new RegExp(`${role} role`), `${what}: ${op} reason names the role`);
+        else if (!leaseOk && lease === 'other') assert.match(why, /kim/, `${what}: ${op} reason names the holder`);
+      }
+      // Taking is for a free lease, asking for someone else's.
+      const op = roles.includes('operator');
+      assert.equal(a.why('lease_acquire') === '', op && lease === 'free', `${what}: lease_acquire`);
+      assert.equal(a.why('lease_request') === '', op && lease === 'other', `${what}: lease_request`);
+      assert.equal(a.inControl, lease === 'mine');
+      assert.equal(a.otherInControl, lease === 'other');
+    }
+  }
+});
+
+test('access: without a token file the hello role is final; offers, requests and hand-over targets', async () => {
+  const { AccessState } = await import('../../web/js/access.js');
+  const a = new AccessState();
+  a.onHello({ session: 's2', auth_required: false, role: 'operator,tuner,viewer', control: null });
+  assert.ok(a.signedIn);
+  assert.equal(a.name, 'local');
+  assert.equal(a.why('set_params'), '');
+  a.onControl({ holder: 'local', session: 's3', offer_to: 's2', request_from: null,
+    operators: [{ session: 's2', name: 'local' }, { session: 's3', name: 'local' }] });
+  assert.ok(a.offeredToMe);
+  assert.match(a.holderText(), /another tab \(session s3\)/);
+  assert.match(a.why('goal'), /another tab/);
+  a.onControl({ holder: 'local', session: 's2', request_from: 's3', request_name: 'local', request_expires_in: 12.5,
+    operators: [{ session: 's2', name: 'local' }, { session: 's3', name: 'local' }] });
+  assert.deepEqual(a.requestToMe, { session: 's3', name: 'local', expiresIn: 12.5 });
+  assert.deepEqual(a.handoverTargets, [{ session: 's3', name: 'local' }], 'the holder is not its own target');
+  a.onDisconnect();
+  assert.match(a.why('estop'), /not connected/);
 });

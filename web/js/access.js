@@ -135,7 +135,9 @@ export class AccessState {
         return '';
       case 'lease_release':
       case 'lease_handover':
-        return this.inControl ? '' : 'only the session in control can do this';
+        if (!this.has(Role.operator)) return `${op === 'lease_release' ? 'releasing' : 'handing over'} control needs the operator role; ${lacks(Role.operator)}`;
+        if (this.inControl) return '';
+        return this.holder === null ? 'nobody is in control' : `only the session in control (${this.holderText()}) can do this`;
       default:
         return '';
     }
