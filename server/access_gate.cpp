@@ -318,7 +318,9 @@ Reply AccessGate::run_session_op(const Command& cmd, SessionInfo* session) {
       if (!a.allowed) return Reply::refused(code_of(a.code), a.message);
       session->role = roles_of(session->id);
       refresh_operator(session->id);
-      return Reply::accepted({{"name", acl_.display_name(session->id)}, {"roles", session->role}});
+      return Reply::accepted({{"name", acl_.display_name(session->id)},
+                              {"roles", session->role},
+                              {"control", control_json()}});
     }
     case Op::Heartbeat:
       return Reply::accepted({{"control", acl_.lease().is_holder(session->id)}});

@@ -142,12 +142,14 @@ int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
       spdlog::info("session {} connected from {} ({})", s->info.id, s->info.peer, s->info.role);
       nlohmann::json hello = im->runtime.hello(s->info);
       hello["auth_required"] = im->access != nullptr && im->access->auth_required();
+      if (im->access != nullptr) hello["control"] = im->access->control_json();
       if (im->access != nullptr && !im->access->may_watch(s->info)) {
-        // Watching needs a role: a stranger learns nothing about the site before auth.
+        // Watching needs a role: a stranger learns nothing about the site before auth (not
+        // even who operates it; the auth ack carries "control").
         hello.erase("params_schema");
         hello.erase("map");
+        hello.erase("control");
       }
-      if (im->access != nullptr) hello["control"] = im->access->control_json();
       im->send(s, hello.dump());
       return 0;
     }

@@ -265,6 +265,9 @@ class TokensAndRoles(unittest.TestCase):
     def test_unauthenticated_session_may_stop_but_not_drive(self):
         c = self.connect()
         self.assertIs(c.hello["auth_required"], True)
+        # A stranger learns nothing about the site: no map, parameters or operator names.
+        for key in ("map", "params_schema", "control"):
+            self.assertNotIn(key, c.hello)
         err = c.request({"op": "goal", "pose": {"x": 0, "y": 0, "yaw": 0}})
         self.assertEqual(err["code"], "not_allowed", err)
         self.assertEqual(c.request({"op": "estop", "reason": "stranger"})["type"], "ack")
@@ -273,6 +276,8 @@ class TokensAndRoles(unittest.TestCase):
         ack = c.request({"op": "auth", "token": self.tokens["alice"]})
         self.assertEqual(ack["type"], "ack", ack)
         self.assertEqual(ack["result"]["name"], "alice")
+        self.assertIn(c.hello["session"],
+                      [o["session"] for o in ack["result"]["control"]["operators"]])
         self.assertEqual(c.request({"op": "release"})["type"], "ack")
         self.assertEqual(c.request({"op": "lease_release"})["type"], "ack")
 

@@ -65,6 +65,7 @@ test('a stranger and a viewer: drive and tune controls disabled with the reason;
   // A stranger is told why, and may stop.
   await page.locator('#signin-form').waitFor({ state: 'visible' });
   assert.match(await page.locator('#who-chip').textContent(), /not signed in/);
+  assert.match(await page.locator('#control-chip').textContent(), /control: –/, 'a stranger is told who operates');
   assert.ok(await page.locator('#estop-btn').isEnabled(), 'stop not offered to a stranger');
   assert.match(await title(page, '#take-btn'), /sign in first/);
   await page.locator('#token-input').fill('not-a-token');
@@ -179,6 +180,7 @@ test('a second operator sees the holder, asks, gets control by hand-over; releas
   await alice.locator('#prompt-yes').click();
   await untilControl(bob, () => window.safenav.access.inControl);
   await alice.locator('#control-chip').filter({ hasText: 'control: bob' }).waitFor();
+  await alice.locator('#map-notice').filter({ hasText: 'no longer in control: bob is in control now' }).waitFor();
   assert.equal((await control(alice)).session, bobSession);
   assert.match(await bob.locator('#release-btn').textContent(), /^Release$/);
   await bob.locator('#release-btn').click();

@@ -40,6 +40,7 @@ export class AccessState {
   onAuth(result) {
     this.name = typeof result?.name === 'string' ? result.name : null;
     this.roles = parseRoles(result?.roles);
+    if (result?.control) this.control = objectOrNull(result.control);
   }
 
   onControl(control) {

@@ -110,13 +110,15 @@ export class ControlPanel {
     // the holder's link went quiet; at zero the lease expires and the robot pauses.
     const silent = Number.isFinite(expires) && Number.isFinite(timeout) && expires < timeout - 1.0;
     const holderLevel = a.holder === null ? 'idle' : a.inControl ? 'active' : silent ? 'warn' : 'ok';
-    chip($('control-chip'), a.holder === null ? 'control: free' : `control: ${holder}`, holderLevel,
-      'who holds the control lease (one operator drives at a time)');
-    setText($('control-holder'), a.holder === null ? 'free: nobody is driving' : holder);
+    // A stranger is not told who operates the robot (the server leaves "control" out).
+    const known = a.connected && a.control !== null;
+    chip($('control-chip'), !known ? 'control: –' : a.holder === null ? 'control: free' : `control: ${holder}`, known ? holderLevel : 'idle',
+      known ? 'who holds the control lease (one operator drives at a time)' : 'sign in to see who holds control');
+    setText($('control-holder'), !known ? (needToken ? 'sign in to see who is driving' : '–') : a.holder === null ? 'free: nobody is driving' : holder);
     let lease = '–';
     if (a.holder !== null && Number.isFinite(expires)) {
       lease = silent ? `holder silent: expires in ${secs(expires)} (robot then pauses)` : `live · lapses ${secs(timeout)} after the holder goes silent`;
-    } else if (a.holder === null) {
+    } else if (known && a.holder === null) {
       lease = 'an operator may take control (a goal takes it too)';
     }
     setText($('control-lease'), lease);

@@ -215,6 +215,19 @@ setInterval(() => {
   if (access.inControl && conn.isOpen) conn.request('heartbeat').catch(() => {});
 }, HEARTBEAT_MS);
 
+// Gaining or losing control is said where the operator looks, not only in the log.
+let wasInControl = false;
+function controlChanged() {
+  wasInControl = access.inControl;
+  if (access.inControl) {
+    log.add('info', 'you are in control of the robot');
+    return;
+  }
+  const now = access.holder === null ? 'nobody is in control: the robot is paused' : `${access.holderText()} is in control now`;
+  notice('warn', `you are no longer in control: ${now}`);
+  log.add('warn', `you are no longer in control: ${now}`);
+}
+
 let wasConnected = false;
 conn.addEventListener('status', (e) => {
   const { status: s, retryInMs } = e.detail;
@@ -283,6 +296,7 @@ conn.addEventListener('state', (e) => {
   }
   scene.invalidate(...layers);
   access.onControl(s.control);
+  if (access.inControl !== wasInControl) controlChanged();
   applyAccess();
   status.setState(s);
   missionPanel.showProgress($('mission-progress'), s);
