@@ -76,6 +76,12 @@ test('a stranger and a viewer: drive and tune controls disabled with the reason;
   await signIn(page, 'wall');
   assert.match(await page.locator('#who-chip').textContent(), /wall · viewer/);
   assert.equal(await page.evaluate(() => sessionStorage.getItem('safenav.token')), tokens.wall, 'token kept for this tab');
+  assert.equal(await page.evaluate(() => localStorage.length), 0, 'something was kept beyond the browser session');
+  // A reload of the tab signs in again by itself (new session, same token).
+  await page.reload();
+  await page.waitForFunction(() => window.safenav?.access.name === 'wall');
+  await waitConnectedWithMap(page);
+  assert.ok(await page.locator('#signin-form').isHidden(), 'sign-in asked again after a reload');
   assert.match(await page.locator('#control-chip').textContent(), /control: free/);
   // Disabled, not hidden, with the reason in the tooltip.
   for (const [sel, why] of [['.tool[data-tool="goal"]', /operator role/], ['.tool[data-tool="pose"]', /operator role/],
@@ -180,7 +186,8 @@ test('a second operator sees the holder, asks, gets control by hand-over; releas
   await alice.locator('#prompt-yes').click();
   await untilControl(bob, () => window.safenav.access.inControl);
   await alice.locator('#control-chip').filter({ hasText: 'control: bob' }).waitFor();
-  await alice.locator('#map-notice').filter({ hasText: 'no longer in control: bob is in control now' }).waitFor();
+  // Said over the map and in the log (the log is asserted: a later notice may replace the first).
+  await alice.locator('#log li').filter({ hasText: 'no longer in control: bob is in control now' }).first().waitFor();
   assert.equal((await control(alice)).session, bobSession);
   assert.match(await bob.locator('#release-btn').textContent(), /^Release$/);
   await bob.locator('#release-btn').click();
