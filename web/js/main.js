@@ -20,12 +20,13 @@ import { EventLog } from './event_log.js';
 import { MissionPanel } from './mission_panel.js';
 import { EstopControl } from './estop.js';
 import { AccessState } from './access.js';
-import { ControlPanel, gate } from './control_panel.js';
+import { ControlPanel } from './control_panel.js';
+import { SignIn, tokenStore } from './sign_in.js';
+import { applyGates } from './gates.js';
 
 const STALE_AFTER_S = 1.0; // [s] no state frame for this long: robot greyed, status says stale
 const NOTICE_MS = 6000; // how long a refusal stays over the map
 const HEARTBEAT_MS = 1000; // while in control: "still here" (docs/security.md asks for >= 1 Hz)
-const TOKEN_KEY = 'safenav.token'; // sessionStorage: this tab only, gone when the browser session ends
 const $ = (id) => document.getElementById(id);
 
 /** Everything the layers draw from. */
@@ -45,11 +46,8 @@ const log = new EventLog($('log'), $('log-clear'));
 const conn = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
 const status = new StatusPanel($('status'));
 const params = new ParamsPanel($('params'), $('params-status'), conn, (level, text) => log.add(level, text));
-// ---- sign-in: the token lives in sessionStorage only (never logged, never in a URL) -------
-const storedToken = () => sessionStorage.getItem(TOKEN_KEY) ?? '';
-const authHeaders = () => (storedToken() ? { authorization: `Bearer ${storedToken()}` } : {});
 const access = new AccessState();
-const estop = new EstopControl($('estop-btn'), $('release-btn'), conn, (level, text) => log.add(level, text), { headers: authHeaders });
+const estop = new EstopControl($('estop-btn'), $('release-btn'), conn, (level, text) => log.add(level, text), { headers: tokenStore.headers });
 
 let fitPending = true; // fit the view once the first map (or a changed map) is drawn
 const mapLayer = new MapLayer((message) => {
@@ -59,7 +57,7 @@ const mapLayer = new MapLayer((message) => {
   fitPending = false;
   scene.invalidate('map');
 });
-mapLayer.requestHeaders = authHeaders;
+mapLayer.requestHeaders = tokenStore.headers;
 for (const layer of [mapLayer, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
 const inputCanvas = scene.addLayer(previewLayer, { className: 'input' });
 
@@ -154,61 +152,28 @@ function chip(id, text, level) {
 }
 
 // ---- access: who am I, who drives, which controls are open to this page ------------------
-async function signIn(token) {
-  try {
-    const result = await conn.request('auth', { token });
-    sessionStorage.setItem(TOKEN_KEY, token);
-    access.onAuth(result);
-    log.add('info', `signed in as ${access.name} (${[...access.roles].join(', ') || 'no role'})`);
-    status.setConnection(Status.CONNECTED, { ...conn.hello, role: result.roles });
-    if (result.params_schema) params.setSchema(result.params_schema);
-    params.setEnabled(true);
-    if (result.map) {
-      fitPending ||= mapLayer.meta?.image !== result.map.image;
-      mapLayer.setMap(result.map);
-    }
-    conn.subscribe();
-    applyAccess();
-    return '';
-  } catch (e) {
-    sessionStorage.removeItem(TOKEN_KEY);
-    log.add('error', `sign-in refused: ${e.message}`);
-    applyAccess();
-    return e.message;
+const signIn = new SignIn(conn, access, (level, text) => log.add(level, text), (ack) => {
+  status.setConnection(Status.CONNECTED, { ...conn.hello, role: ack.roles });
+  if (ack.params_schema) params.setSchema(ack.params_schema);
+  params.setEnabled(true);
+  if (ack.map) {
+    fitPending ||= mapLayer.meta?.image !== ack.map.image;
+    mapLayer.setMap(ack.map);
   }
-}
+});
+const controlPanel = new ControlPanel(access, {
+  act: (op, fields, describe) => command(op, fields, describe).catch(() => {}),
+  signIn: async (token) => {
+    const refusal = await signIn.signIn(token);
+    applyAccess();
+    return refusal;
+  },
+  signOut: () => signIn.signOut(),
+});
 
-function signOut() {
-  sessionStorage.removeItem(TOKEN_KEY);
-  log.add('info', 'signed out: reconnecting without a token');
-  conn.restart();
-}
-
-const controlPanel = new ControlPanel(access, { act: (op, fields, describe) => command(op, fields, describe).catch(() => {}), signIn, signOut });
-
-const TITLES = {
-  goal: 'Goal tool (G): click sets a goal, click-and-drag sets its heading, shift-click adds a mission waypoint',
-  pose: 'Initial pose tool (I): click-and-drag tells the robot where it is',
-  pause: 'Pause the current goal or mission',
-  resume: 'Resume a paused goal or mission',
-  cancel: 'Cancel the current goal or mission',
-};
-
-/** Disables (never hides) every control this page may not use now, with the reason as tooltip. */
 function applyAccess() {
   controlPanel.render();
-  gate(document.querySelector('.tool[data-tool="goal"]'), access.why('goal'), TITLES.goal);
-  gate(document.querySelector('.tool[data-tool="pose"]'), access.why('set_initial_pose'), TITLES.pose);
-  gate($('pause-btn'), access.why('pause'), TITLES.pause);
-  gate($('resume-btn'), access.why('resume'), TITLES.resume);
-  gate($('cancel-btn'), access.why('cancel'), TITLES.cancel);
-  missionPanel.setLocked(access.why('mission'));
-  params.setLocked(access.connected ? access.why('set_params') : '');
-  stack.classList.toggle('view-only', access.connected && access.why('goal') !== '');
-  const releaseWhy = access.why('release');
-  const label = releaseWhy === '' ? (access.inControl ? 'Release' : 'Release (takes control)')
-    : access.otherInControl ? `Release: ${access.holder} only` : 'Release: operator in control only';
-  estop.setReleaseRule(releaseWhy, label);
+  applyGates(access, { params, missionPanel, estop, stack });
 }
 
 setInterval(() => {
@@ -254,8 +219,11 @@ conn.addEventListener('hello', (e) => {
   applyAccess();
   if (h.auth_required) {
     // No map, parameters or state for a stranger: sign in with the tab's token, or ask for one.
-    if (storedToken()) signIn(storedToken()).then((refusal) => refusal && controlPanel.showSignInError(`stored token refused: ${refusal}`));
-    else notice('warn', 'this server requires a token: sign in (Access panel) to watch and drive; STOP works without one');
+    signIn.resume().then((refusal) => {
+      applyAccess();
+      if (refusal === null) notice('warn', 'this server requires a token: sign in (Access panel) to watch and drive; STOP works without one');
+      else if (refusal) controlPanel.showSignInError(`stored token refused: ${refusal}`);
+    });
     return;
   }
   params.setSchema(h.params_schema);
