@@ -232,6 +232,53 @@ class LeaseOnLoopback(unittest.TestCase):
         self.assertEqual(err["error"]["code"], "busy")
 
 
+class ControlRequestLifetime(unittest.TestCase):
+    """A request for control lapses after the offer timeout (1 s here) and dies with its session."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        path = os.path.join(cls.dir.name, "safenav.yaml")
+        with open(path, "w") as f:
+            f.write("security:\n  lease: {offer_timeout_s: 1.0}\n")
+        cls.server = Server("--config", path)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+        cls.dir.cleanup()
+
+    def connect(self):
+        c = self.server.connect()
+        self.addCleanup(c.close)
+        return c
+
+    def test_a_lapsed_request_is_no_longer_consent(self):
+        a = self.connect()
+        b = self.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        ev = a.next_of("event", timeout=10, where=lambda m: "lapsed" in m["message"])
+        self.assertIn("request for control lapsed", ev["message"])
+        a.latest_state(where=lambda s: s["control"]["request_from"] is None)
+        # Without the request a hand-over is only an offer again.
+        ack = a.request({"op": "lease_handover", "to": b.hello["session"]})
+        self.assertEqual(ack["result"]["control"]["session"], a.hello["session"], ack)
+        self.assertEqual(ack["result"]["control"]["offer_to"], b.hello["session"])
+        self.assertEqual(a.request({"op": "lease_release"})["type"], "ack")
+
+    def test_a_request_ends_with_the_requester(self):
+        a = self.connect()
+        b = self.server.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        a.latest_state(where=lambda s: s["control"]["request_from"] == b.hello["session"])
+        b.close()
+        s = a.latest_state(where=lambda s: s["control"]["request_from"] is None)
+        self.assertNotIn(b.hello["session"], [o["session"] for o in s["control"]["operators"]])
+        self.assertEqual(a.request({"op": "lease_release"})["type"], "ack")
+
+
 class TokensAndRoles(unittest.TestCase):
     """With a token file: unauthenticated sessions may only stop; roles decide the rest."""
 

@@ -9,9 +9,12 @@ const secs = (v) => (Number.isFinite(v) ? `${v.toFixed(1)} s` : '?');
 
 /** Enables or disables a control and says why in its tooltip (disabled controls are never hidden). */
 export function gate(el, why, title) {
+  // Called on every state frame: touch the DOM only when something changed.
+  if (el.dataset.why === why && el.dataset.gateTitle === title) return;
   el.disabled = why !== '';
   el.title = why !== '' ? `${title}: ${why}` : title;
   el.dataset.why = why;
+  el.dataset.gateTitle = title;
 }
 
 export class ControlPanel {
@@ -194,5 +197,5 @@ function setText(el, text) {
 function chip(el, text, level, title) {
   setText(el, text);
   if (el.dataset.level !== level) el.dataset.level = level;
-  el.title = title;
+  if (el.title !== title) el.title = title;
 }
