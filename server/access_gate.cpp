@@ -59,6 +59,9 @@ json requested_value(const Command& cmd) {
 // of heartbeats would drown the trail).
 bool audited(Op op) { return op != Op::GetParams && op != Op::Subscribe && op != Op::Heartbeat; }
 
+// Hand-over targets listed in the control object (the rest are only counted).
+constexpr std::size_t kMaxListedOperators = 8;
+
 // Seconds from `now` until `t`, never negative, rounded to 0.1 s (for display) [s].
 double seconds_until(security::LeaseTime t, security::LeaseTime now) {
   const double s = std::chrono::duration<double>(t - now).count();
@@ -211,8 +214,12 @@ json AccessGate::control_json() const {
   const auto& offer = lease.pending_offer();
   const auto expires = lease.expires_at();
   const bool requested = request_ && now < request_->expires;
+  // Every state frame carries this object, to every client: list a few hand-over targets, not
+  // all of them (without a token file each of 200 load-test clients is an operator).
   json operators = json::array();
-  for (const auto& o : operators_) operators.push_back({{"session", o.session}, {"name", o.name}});
+  for (std::size_t i = 0; i < operators_.size() && i < kMaxListedOperators; ++i) {
+    operators.push_back({{"session", operators_[i].session}, {"name", operators_[i].name}});
+  }
   const auto timeout = std::chrono::duration<double>(lease.config().heartbeat_timeout).count();
   return {{"holder", holder ? json(holder->name) : json(nullptr)},
           {"session", holder ? json(holder->session) : json(nullptr)},
@@ -225,7 +232,8 @@ json AccessGate::control_json() const {
           {"request_name", requested ? json(request_->name) : json(nullptr)},
           {"request_expires_in",
            requested ? json(seconds_until(request_->expires, now)) : json(nullptr)},
-          {"operators", std::move(operators)}};
+          {"operators", std::move(operators)},
+          {"operators_total", operators_.size()}};
 }
 
 void AccessGate::event(std::string_view level, const std::string& message) {

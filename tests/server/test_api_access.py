@@ -157,6 +157,7 @@ class LeaseOnLoopback(unittest.TestCase):
         self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
         s = a.latest_state(where=lambda s: s["control"]["session"] == a.hello["session"])
         self.assertIn({"session": b.hello["session"], "name": "local"}, s["control"]["operators"])
+        self.assertGreaterEqual(s["control"]["operators_total"], 3)
         self.assertGreater(s["control"]["expires_in"], 0)
         self.assertLessEqual(s["control"]["expires_in"], s["control"]["timeout_s"])
         ack = b.request({"op": "lease_request"})
@@ -180,6 +181,11 @@ class LeaseOnLoopback(unittest.TestCase):
         ack = b.request({"op": "lease_handover", "to": c.hello["session"]})
         self.assertEqual(ack["result"]["control"]["session"], b.hello["session"])
         self.assertEqual(ack["result"]["control"]["offer_to"], c.hello["session"])
+
+    def test_the_operator_list_in_every_frame_is_capped(self):
+        clients = [self.connect() for _ in range(10)]
+        s = clients[0].latest_state(where=lambda s: s["control"]["operators_total"] >= 10)
+        self.assertEqual(len(s["control"]["operators"]), 8, s["control"])
 
     def test_holder_declines_a_request_and_a_requester_may_withdraw(self):
         a = self.connect()
