@@ -155,9 +155,13 @@ export class ControlPanel {
     const why = a.why('lease_handover') || (targets.length ? '' : 'no other operator is connected');
     gate(select, why, 'Operator to offer control to');
     gate($('handover-btn'), why, 'Offer control to this operator; they must accept before it passes');
+    // The server lists at most a few targets (the list rides in every state frame).
+    const unlisted = (Number.isFinite(a.control?.operators_total) ? a.control.operators_total : 0)
+      - (Array.isArray(a.control?.operators) ? a.control.operators.length : 0);
     const offerTo = a.control?.offer_to;
     setText($('handover-status'), a.inControl && typeof offerTo === 'string'
-      ? `offered to ${a.control.offer_to_name ?? offerTo}: waiting for them to accept (${secs(a.control.offer_expires_in)} left)` : '');
+      ? `offered to ${a.control.offer_to_name ?? offerTo}: waiting for them to accept (${secs(a.control.offer_expires_in)} left)`
+      : a.inControl && unlisted > 0 ? `${unlisted} more operator session(s) not listed: they can request control` : '');
   }
 
   #renderPrompt() {
