@@ -42,6 +42,22 @@ TEST_F(LeaseTest, OneHolderAtATimeAndEveryoneSeesWho) {
   EXPECT_EQ(lease.acquire(alice, t(2)).status, LeaseStatus::ok);  // re-acquire renews
 }
 
+TEST_F(LeaseTest, ExpiresAtIsTheLastActivityPlusTheTimeoutAndMatchesTheRealExpiry) {
+  EXPECT_FALSE(lease.expires_at());
+  ASSERT_EQ(lease.acquire(alice, t(0)).status, LeaseStatus::ok);
+  ASSERT_TRUE(lease.expires_at());
+  EXPECT_EQ(*lease.expires_at(), t(3));
+  lease.activity("s2", t(1.0));  // not the holder: no renewal
+  EXPECT_EQ(*lease.expires_at(), t(3));
+  lease.activity("s1", t(1.5));
+  EXPECT_EQ(*lease.expires_at(), t(4.5));
+  // What it announces is what happens: still held at the instant, gone just after.
+  EXPECT_FALSE(lease.poll(t(4.5)));
+  EXPECT_TRUE(lease.holder());
+  EXPECT_TRUE(lease.poll(t(4.501)));
+  EXPECT_FALSE(lease.expires_at());
+}
+
 TEST_F(LeaseTest, AcquireNeedsTheOperatorRole) {
   const LeaseOutcome out = lease.acquire(val, t(0));
   EXPECT_EQ(out.status, LeaseStatus::not_allowed);
