@@ -110,6 +110,13 @@ test('a stranger and a viewer: drive and tune controls disabled with the reason;
   // An operator over HTTP (lease free) releases it, for the next test.
   await http(server.url, '/api/v1/release', { method: 'POST', token: tokens.alice });
   await page.waitForFunction(() => window.safenav.model.state?.estop?.engaged === false);
+  // Signing out forgets the token and reconnects as a stranger (a new session).
+  const session = await page.evaluate(() => window.safenav.access.session);
+  await page.locator('#signout-btn').click();
+  await page.locator('#signin-form').waitFor({ state: 'visible' });
+  await page.waitForFunction((old) => window.safenav.access.session !== null && window.safenav.access.session !== old, session);
+  assert.match(await page.locator('#who-chip').textContent(), /not signed in/);
+  assert.equal(await page.evaluate(() => sessionStorage.getItem('safenav.token')), null, 'token kept after signing out');
   await page.context().close();
 });
 
