@@ -150,10 +150,69 @@ class LeaseOnLoopback(unittest.TestCase):
         err = a.request({"op": "lease_handover", "to": "s-nonexistent"})
         self.assertEqual(err["type"], "error")
 
+    def test_a_request_is_shown_to_the_holder_and_a_handover_grants_it_at_once(self):
+        a = self.connect()
+        b = self.connect()
+        c = self.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        s = a.latest_state(where=lambda s: s["control"]["session"] == a.hello["session"])
+        self.assertIn({"session": b.hello["session"], "name": "local"}, s["control"]["operators"])
+        self.assertGreaterEqual(s["control"]["operators_total"], 3)
+        self.assertGreater(s["control"]["expires_in"], 0)
+        self.assertLessEqual(s["control"]["expires_in"], s["control"]["timeout_s"])
+        ack = b.request({"op": "lease_request"})
+        self.assertEqual(ack["type"], "ack", ack)
+        s = a.latest_state(where=lambda s: s["control"]["request_from"] == b.hello["session"])
+        self.assertEqual(s["control"]["request_name"], "local")
+        self.assertGreater(s["control"]["request_expires_in"], 0)
+        # One open request at a time; the holder cannot ask itself.
+        err = c.request({"op": "lease_request"})
+        self.assertEqual(err["code"], "busy", err)
+        self.assertIn("already asked", err["message"])
+        self.assertEqual(a.request({"op": "lease_request"})["code"], "not_allowed")
+        # The request is b's consent: the handover completes without lease_accept.
+        ack = a.request({"op": "lease_handover", "to": b.hello["session"]})
+        self.assertEqual(ack["type"], "ack", ack)
+        self.assertEqual(ack["result"]["control"]["session"], b.hello["session"])
+        s = c.latest_state(where=lambda s: s["control"]["session"] == b.hello["session"])
+        self.assertIsNone(s["control"]["request_from"])
+        self.assertIsNone(s["control"]["offer_to"])
+        # Without a request, a handover is still only an offer.
+        ack = b.request({"op": "lease_handover", "to": c.hello["session"]})
+        self.assertEqual(ack["result"]["control"]["session"], b.hello["session"])
+        self.assertEqual(ack["result"]["control"]["offer_to"], c.hello["session"])
+
+    def test_the_operator_list_in_every_frame_is_capped(self):
+        clients = [self.connect() for _ in range(10)]
+        s = clients[0].latest_state(where=lambda s: s["control"]["operators_total"] >= 10)
+        self.assertEqual(len(s["control"]["operators"]), 8, s["control"])
+
+    def test_holder_declines_a_request_and_a_requester_may_withdraw(self):
+        a = self.connect()
+        b = self.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        ack = a.request({"op": "lease_decline"})
+        self.assertEqual(ack["type"], "ack", ack)
+        self.assertIn("keeps control", ack["result"]["message"])
+        s = b.latest_state(where=lambda s: s["control"]["request_from"] is None)
+        self.assertEqual(s["control"]["session"], a.hello["session"])
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        ack = b.request({"op": "lease_decline"})
+        self.assertIn("withdrew", ack["result"]["message"])
+        # Nothing left to decline.
+        self.assertEqual(b.request({"op": "lease_decline"})["code"], "not_allowed")
+        # A request while the lease is free is refused: take it instead.
+        self.assertEqual(a.request({"op": "lease_release"})["type"], "ack")
+        err = b.request({"op": "lease_request"})
+        self.assertEqual(err["code"], "not_allowed", err)
+        self.assertIn("lease_acquire", err["message"])
+
     def test_lease_op_fields_are_validated(self):
         a = self.connect()
         for bad in ({"op": "lease_handover"}, {"op": "lease_handover", "to": 3},
-                    {"op": "auth"}, {"op": "auth", "token": ""}, {"op": "lease_acquire", "x": 1}):
+                    {"op": "auth"}, {"op": "auth", "token": ""}, {"op": "lease_acquire", "x": 1},
+                    {"op": "lease_request", "to": "s1"}):
             err = a.request(bad)
             self.assertEqual(err["type"], "error", bad)
             self.assertEqual(err["code"], "invalid_field", bad)
@@ -177,6 +236,53 @@ class LeaseOnLoopback(unittest.TestCase):
         status, _, err = self.server.http("POST", "/api/v1/goal", body=pose)
         self.assertEqual(status, 409, err)
         self.assertEqual(err["error"]["code"], "busy")
+
+
+class ControlRequestLifetime(unittest.TestCase):
+    """A request for control lapses after the offer timeout (1 s here) and dies with its session."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        path = os.path.join(cls.dir.name, "safenav.yaml")
+        with open(path, "w") as f:
+            f.write("security:\n  lease: {offer_timeout_s: 1.0}\n")
+        cls.server = Server("--config", path)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+        cls.dir.cleanup()
+
+    def connect(self):
+        c = self.server.connect()
+        self.addCleanup(c.close)
+        return c
+
+    def test_a_lapsed_request_is_no_longer_consent(self):
+        a = self.connect()
+        b = self.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        ev = a.next_of("event", timeout=10, where=lambda m: "lapsed" in m["message"])
+        self.assertIn("request for control lapsed", ev["message"])
+        a.latest_state(where=lambda s: s["control"]["request_from"] is None)
+        # Without the request a hand-over is only an offer again.
+        ack = a.request({"op": "lease_handover", "to": b.hello["session"]})
+        self.assertEqual(ack["result"]["control"]["session"], a.hello["session"], ack)
+        self.assertEqual(ack["result"]["control"]["offer_to"], b.hello["session"])
+        self.assertEqual(a.request({"op": "lease_release"})["type"], "ack")
+
+    def test_a_request_ends_with_the_requester(self):
+        a = self.connect()
+        b = self.server.connect()
+        self.assertEqual(a.request({"op": "lease_acquire"})["type"], "ack")
+        self.assertEqual(b.request({"op": "lease_request"})["type"], "ack")
+        a.latest_state(where=lambda s: s["control"]["request_from"] == b.hello["session"])
+        b.close()
+        s = a.latest_state(where=lambda s: s["control"]["request_from"] is None)
+        self.assertNotIn(b.hello["session"], [o["session"] for o in s["control"]["operators"]])
+        self.assertEqual(a.request({"op": "lease_release"})["type"], "ack")
 
 
 class TokensAndRoles(unittest.TestCase):
@@ -212,6 +318,9 @@ class TokensAndRoles(unittest.TestCase):
     def test_unauthenticated_session_may_stop_but_not_drive(self):
         c = self.connect()
         self.assertIs(c.hello["auth_required"], True)
+        # A stranger learns nothing about the site: no map, parameters or operator names.
+        for key in ("map", "params_schema", "control"):
+            self.assertNotIn(key, c.hello)
         err = c.request({"op": "goal", "pose": {"x": 0, "y": 0, "yaw": 0}})
         self.assertEqual(err["code"], "not_allowed", err)
         self.assertEqual(c.request({"op": "estop", "reason": "stranger"})["type"], "ack")
@@ -220,6 +329,8 @@ class TokensAndRoles(unittest.TestCase):
         ack = c.request({"op": "auth", "token": self.tokens["alice"]})
         self.assertEqual(ack["type"], "ack", ack)
         self.assertEqual(ack["result"]["name"], "alice")
+        self.assertIn(c.hello["session"],
+                      [o["session"] for o in ack["result"]["control"]["operators"]])
         self.assertEqual(c.request({"op": "release"})["type"], "ack")
         self.assertEqual(c.request({"op": "lease_release"})["type"], "ack")
 

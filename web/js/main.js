@@ -19,9 +19,14 @@ import { StatusPanel } from './status_panel.js';
 import { EventLog } from './event_log.js';
 import { MissionPanel } from './mission_panel.js';
 import { EstopControl } from './estop.js';
+import { AccessState } from './access.js';
+import { ControlPanel } from './control_panel.js';
+import { SignIn, tokenStore } from './sign_in.js';
+import { applyGates } from './gates.js';
 
 const STALE_AFTER_S = 1.0; // [s] no state frame for this long: robot greyed, status says stale
 const NOTICE_MS = 6000; // how long a refusal stays over the map
+const HEARTBEAT_MS = 1000; // while in control: "still here" (docs/security.md asks for >= 1 Hz)
 const $ = (id) => document.getElementById(id);
 
 /** Everything the layers draw from. */
@@ -41,7 +46,8 @@ const log = new EventLog($('log'), $('log-clear'));
 const conn = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
 const status = new StatusPanel($('status'));
 const params = new ParamsPanel($('params'), $('params-status'), conn, (level, text) => log.add(level, text));
-const estop = new EstopControl($('estop-btn'), $('release-btn'), conn, (level, text) => log.add(level, text));
+const access = new AccessState();
+const estop = new EstopControl($('estop-btn'), $('release-btn'), conn, (level, text) => log.add(level, text), { headers: tokenStore.headers });
 
 let fitPending = true; // fit the view once the first map (or a changed map) is drawn
 const mapLayer = new MapLayer((message) => {
@@ -51,6 +57,7 @@ const mapLayer = new MapLayer((message) => {
   fitPending = false;
   scene.invalidate('map');
 });
+mapLayer.requestHeaders = tokenStore.headers;
 for (const layer of [mapLayer, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
 const inputCanvas = scene.addLayer(previewLayer, { className: 'input' });
 
@@ -84,9 +91,17 @@ const fmtPose = (p) => `(${p.x.toFixed(2)}, ${p.y.toFixed(2)}, ${((p.yaw * 180) 
 const missionPanel = new MissionPanel({ list: $('mission-list'), send: $('mission-send'), clear: $('mission-clear') }, model,
   (goals) => command('mission', { goals }, `mission of ${goals.length} waypoints sent`), () => scene.invalidate('mission'));
 
+const POSE_OP = { goal: 'goal', waypoint: 'mission', pose: 'set_initial_pose' };
 const input = new MapInput(inputCanvas, view, {
   onPose: (kind, pose) => {
     const p = { x: pose.x, y: pose.y, yaw: pose.yaw };
+    // Refused here with the reason (nothing sent) rather than by a round trip to the server.
+    const why = access.why(POSE_OP[kind]);
+    if (why) {
+      notice('warn', `${kind === 'waypoint' ? 'mission waypoint' : kind} not set: ${why}`);
+      log.add('warn', `${kind} not sent: ${why}`);
+      return;
+    }
     if (kind === 'waypoint') missionPanel.add(p);
     else if (kind === 'pose') command('set_initial_pose', { pose: p }, `initial pose set to ${fmtPose(p)}`);
     else command('goal', { pose: p }, `goal sent ${fmtPose(p)}`);
@@ -136,10 +151,53 @@ function chip(id, text, level) {
   el.dataset.level = level;
 }
 
+// ---- access: who am I, who drives, which controls are open to this page ------------------
+const signIn = new SignIn(conn, access, (level, text) => log.add(level, text), (ack) => {
+  status.setConnection(Status.CONNECTED, { ...conn.hello, role: ack.roles });
+  if (ack.params_schema) params.setSchema(ack.params_schema);
+  params.setEnabled(true);
+  if (ack.map) {
+    fitPending ||= mapLayer.meta?.image !== ack.map.image;
+    mapLayer.setMap(ack.map);
+  }
+});
+const controlPanel = new ControlPanel(access, {
+  act: (op, fields, describe) => command(op, fields, describe).catch(() => {}),
+  signIn: async (token) => {
+    const refusal = await signIn.signIn(token);
+    applyAccess();
+    return refusal;
+  },
+  signOut: () => signIn.signOut(),
+});
+
+function applyAccess() {
+  controlPanel.render();
+  applyGates(access, { params, missionPanel, estop, stack });
+}
+
+setInterval(() => {
+  if (access.inControl && conn.isOpen) conn.request('heartbeat').catch(() => {});
+}, HEARTBEAT_MS);
+
+// Gaining or losing control is said where the operator looks, not only in the log.
+let wasInControl = false;
+function controlChanged() {
+  wasInControl = access.inControl;
+  if (access.inControl) {
+    log.add('info', 'you are in control of the robot');
+    return;
+  }
+  const now = access.holder === null ? 'nobody is in control: the robot is paused' : `${access.holderText()} is in control now`;
+  notice('warn', `you are no longer in control: ${now}`);
+  log.add('warn', `you are no longer in control: ${now}`);
+}
+
 let wasConnected = false;
 conn.addEventListener('status', (e) => {
   const { status: s, retryInMs } = e.detail;
   const connected = s === Status.CONNECTED;
+  if (!connected) access.onDisconnect();
   chip('conn-status', connected ? 'connected' : s === Status.RECONNECTING ? `reconnecting in ${(retryInMs / 1000).toFixed(1)} s` : s,
     connected ? 'ok' : 'error');
   status.setConnection(s, conn.hello);
@@ -149,13 +207,25 @@ conn.addEventListener('status', (e) => {
   estop.show(estop.engaged, model.state?.estop?.reason ?? '', connected);
   if (wasConnected && !connected) log.add('error', 'connection to the server lost: reconnecting');
   wasConnected = connected;
+  applyAccess();
 });
 
 conn.addEventListener('hello', (e) => {
   const h = e.detail;
   log.add('info', `connected to ${h.server ?? 'server'} (protocol ${h.protocol}, session ${h.session ?? '?'}, role ${h.role ?? '?'})`);
   if (h.protocol !== 1) log.add('warn', `server speaks protocol ${h.protocol}; this UI was written for protocol 1`);
+  access.onHello(h);
   status.setConnection(Status.CONNECTED, h);
+  applyAccess();
+  if (h.auth_required) {
+    // No map, parameters or state for a stranger: sign in with the tab's token, or ask for one.
+    signIn.resume().then((refusal) => {
+      applyAccess();
+      if (refusal === null) notice('warn', 'this server requires a token: sign in (Access panel) to watch and drive; STOP works without one');
+      else if (refusal) controlPanel.showSignInError(`stored token refused: ${refusal}`);
+    });
+    return;
+  }
   params.setSchema(h.params_schema);
   params.setEnabled(true);
   // A reconnect may be to a restarted server with another map: always reload it.
@@ -193,6 +263,9 @@ conn.addEventListener('state', (e) => {
     layers.push('scan');
   }
   scene.invalidate(...layers);
+  access.onControl(s.control);
+  if (access.inControl !== wasInControl) controlChanged();
+  applyAccess();
   status.setState(s);
   missionPanel.showProgress($('mission-progress'), s);
   plots?.push(s);
@@ -228,5 +301,5 @@ import('./plots.js').then(({ Plots }) => {
 });
 
 // Handle for tests and the browser console (read-only use).
-window.safenav = { view, model, scene, mapLayer, conn, colors };
+window.safenav = { view, model, scene, mapLayer, conn, colors, access };
 conn.start();
