@@ -25,6 +25,7 @@ add_library(safenav_server STATIC
   navigator.cpp
   planner_worker.cpp
   control_loop.cpp
+  realtime.cpp
   devices.cpp
   runtime_config.cpp
   runtime.cpp

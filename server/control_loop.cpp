@@ -55,7 +55,20 @@ void ControlLoop::period_samples(std::vector<double>* out) const {
   for (std::size_t i = 0; i < n; ++i) out->push_back(samples_[(first + i) % samples_.size()]);
 }
 
+std::string ControlLoop::realtime_summary() const {
+  return realtime_applied_.load(std::memory_order_acquire) ? realtime_outcome_.summary : "";
+}
+
 void ControlLoop::run(std::stop_token stop) {
+  // Before the first cycle: from here on a cycle is not preempted by the lws or planner threads.
+  realtime_outcome_ = make_current_thread_realtime(realtime_);
+  realtime_applied_.store(true, std::memory_order_release);
+  const bool memory_ok = realtime_outcome_.memory_locked || !realtime_.lock_memory;
+  if (realtime_.enabled && !(realtime_outcome_.scheduling && memory_ok)) {
+    spdlog::warn("control thread real-time: {}", realtime_outcome_.summary);
+  } else {
+    spdlog::info("control thread real-time: {}", realtime_outcome_.summary);
+  }
   using clock = std::chrono::steady_clock;
   const auto period =
       std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period_));

@@ -18,6 +18,7 @@
 #include "server/navigator.hpp"
 #include "server/param_store.hpp"
 #include "server/planner_worker.hpp"
+#include "server/realtime.hpp"
 #include "server/telemetry.hpp"
 
 namespace safenav::server {
@@ -55,6 +56,10 @@ class ControlLoop {
   bool take_event(NavEvent* out) { return events_.pop(out); }
   /// Set before start(): called once per cycle after publishing (must not block).
   void set_wake(std::function<void()> wake) { wake_ = std::move(wake); }
+  /// Set before start(): the control thread applies it to itself first thing (realtime.hpp).
+  void set_realtime(const RealtimeConfig& config) { realtime_ = config; }
+  /// Any thread: what the OS granted the control thread; "" until the thread has started.
+  std::string realtime_summary() const;
 
   LoopStats stats() const;
   /// Any thread: the Navigator's state after the last cycle.
@@ -78,6 +83,9 @@ class ControlLoop {
   BoundedQueue<NavEvent, 64> events_;
   LatestSlot<TelemetryFrame> telemetry_;
   std::function<void()> wake_;
+  RealtimeConfig realtime_;
+  RealtimeOutcome realtime_outcome_;  // written once by the control thread, then published
+  std::atomic<bool> realtime_applied_{false};
 
   // Control thread only.
   std::unique_ptr<TelemetryFrame> frame_{std::make_unique<TelemetryFrame>()};

@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   std::string config_file, map, listen, base, laser, laser_model, web_root;
   int port = -1;
   double rate = 0.0;
+  bool realtime = false;
+  int realtime_priority = 0;
   std::vector<std::string> params;
   std::vector<double> initial_pose;
   std::string log_level = "info";
@@ -53,6 +55,12 @@ int main(int argc, char** argv) {
   app.add_option("--web-root", web_root,
                  "folder with the web UI (default: web/ of the source tree)");
   app.add_option("--rate", rate, "control loop rate [Hz] (default 40)");
+  app.add_flag("--realtime", realtime,
+               "run the control thread SCHED_FIFO with locked memory (needs CAP_SYS_NICE and "
+               "CAP_IPC_LOCK; if refused, says so in the log and runs on normally)");
+  app.add_option("--realtime-priority", realtime_priority,
+                 "SCHED_FIFO priority of the control thread, 1..99 (default 80; implies "
+                 "--realtime)");
   app.add_option("--initial-pose", initial_pose, "X Y YAW: start pose in the map [m m rad]")
       ->expected(3);
   app.add_option("--param", params, "NAME=VALUE parameter override (repeatable), e.g. z_safe=0.4");
@@ -81,6 +89,11 @@ int main(int argc, char** argv) {
     if (!laser_model.empty()) rc.laser_model = laser_model;
     if (!web_root.empty()) nc.web_root = web_root;
     if (rate > 0.0) rc.rate_hz = rate;
+    if (realtime) rc.realtime.enabled = true;
+    if (realtime_priority != 0) {
+      rc.realtime.enabled = true;
+      rc.realtime.priority = realtime_priority;
+    }
     if (initial_pose.size() == 3) {
       rc.initial_pose = safenav::Pose2{initial_pose[0], initial_pose[1], initial_pose[2]};
     }

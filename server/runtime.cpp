@@ -109,6 +109,7 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
     throw std::invalid_argument("rate = " + format_number(im.config.rate_hz) +
                                 " Hz is invalid: must be in [1, 200]");
   }
+  validate(im.config.realtime);
   if (im.config.map_yaml.empty()) im.config.map_yaml = maps::default_map_yaml();
   if (im.config.maps_root.empty()) {
     im.config.maps_root = im.config.map_yaml.parent_path().parent_path();
@@ -135,6 +136,7 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
   im.planner = std::make_unique<PlannerWorker>(im.initial_map, im.params, im.config.seed);
   im.loop = std::make_unique<ControlLoop>(*im.navigator, *im.devices->base, *im.devices->laser,
                                           *im.planner, *im.store, 1.0 / im.config.rate_hz);
+  im.loop->set_realtime(im.config.realtime);
   spdlog::info("map {} ({}x{} cells at {} m), robot at ({:.2f}, {:.2f}, {:.2f})",
                im.config.map_yaml.string(), im.initial_map->width(), im.initial_map->height(),
                im.initial_map->resolution(), start.x, start.y, start.yaw);
@@ -384,7 +386,8 @@ json Runtime::health() const {
             {"max_cycle_ms", stats.max_cycle_ms},
             {"period_ms_p50", percentile(0.5)},
             {"period_ms_p99", percentile(0.99)},
-            {"period_ms_max", percentile(1.0)}}}};
+            {"period_ms_max", percentile(1.0)},
+            {"realtime", impl_->loop->realtime_summary()}}}};
 }
 
 bool Runtime::read_telemetry(std::uint64_t* seen, TelemetryFrame* out) const {

@@ -162,6 +162,13 @@ void load_config_file(const std::filesystem::path& file, RuntimeConfig* rc, Netw
     if (!node.IsScalar()) throw std::invalid_argument(where + field + " must be a string");
     return node.as<std::string>();
   };
+  auto flag = [&](const YAML::Node& node, const std::string& field) {
+    try {
+      return node.as<bool>();
+    } catch (const std::exception&) {
+      throw std::invalid_argument(where + field + " must be true or false");
+    }
+  };
   auto pose = [&](const YAML::Node& node, const std::string& field) {
     if (!node.IsMap()) throw std::invalid_argument(where + field + " must be {x, y, yaw}");
     Pose2 p;
@@ -190,6 +197,33 @@ void load_config_file(const std::filesystem::path& file, RuntimeConfig* rc, Netw
       rc->laser_model = text(v, key);
     } else if (key == "rate") {
       rc->rate_hz = number(v, key);
+    } else if (key == "realtime") {
+      // realtime: true | {enabled: true, priority: 80, lock_memory: true}
+      if (v.IsScalar()) {
+        rc->realtime.enabled = flag(v, key);
+      } else if (v.IsMap()) {
+        rc->realtime.enabled = true;
+        for (const auto& f : v) {
+          const std::string name = f.first.as<std::string>();
+          const std::string field = "realtime." + name;
+          if (name == "enabled") {
+            rc->realtime.enabled = flag(f.second, field);
+          } else if (name == "priority") {
+            const double p = number(f.second, field);
+            if (p != std::floor(p) || p < 1 || p > 99) {
+              throw std::invalid_argument(where + field + " = " + format_number(p) +
+                                          " is invalid: must be an integer in 1..99");
+            }
+            rc->realtime.priority = static_cast<int>(p);
+          } else if (name == "lock_memory") {
+            rc->realtime.lock_memory = flag(f.second, field);
+          } else {
+            throw std::invalid_argument(where + "unknown key '" + field + "'");
+          }
+        }
+      } else {
+        throw std::invalid_argument(where + key + " must be true, false or a map");
+      }
     } else if (key == "seed") {
       rc->seed = static_cast<unsigned>(number(v, key));
     } else if (key == "initial_pose") {

@@ -11,6 +11,7 @@
 
 #include "controller/pose.hpp"
 #include "server/logging/run_log.hpp"
+#include "server/realtime.hpp"
 #include "server/security/security_config.hpp"
 #include "server/server_params.hpp"
 
@@ -41,6 +42,7 @@ struct RuntimeConfig {
   LaserSpec laser;
   std::string laser_model{"UTM-30LX"};  ///< URG-04LX | UTM-30LX | UST-10LX
   double rate_hz{40.0};                 ///< control loop rate [Hz]
+  RealtimeConfig realtime;              ///< control thread scheduling ("realtime:" / --realtime)
   std::optional<Pose2> initial_pose;    ///< map frame; default: the most open point of the map
   Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};  ///< laser in base_link
   unsigned seed{1};                                    ///< roadmap and simulator noise seed
