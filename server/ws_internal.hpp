@@ -28,7 +28,9 @@ struct WsSession {
   double rate_hz{20.0};
   SteadyClock::time_point last_state_sent{};
   SteadyClock::time_point last_scan_sent{};
-  SteadyClock::time_point last_ping_sent{};  ///< last lease renewal by a drained state frame
+  SteadyClock::time_point last_ping_sent{};  ///< last keep-alive ping written
+  SteadyClock::time_point last_pong{};       ///< last pong received (renews the control lease)
+  bool ping_wanted{false};                   ///< a keep-alive ping is due for this session
   std::uint64_t last_state_seq{0};
   std::uint64_t last_scan_seq{0};
   bool state_wanted{false};  ///< a newer frame is due for this session

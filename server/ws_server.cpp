@@ -13,6 +13,9 @@
 namespace safenav::server {
 namespace {
 
+// Three pings per 3 s lease heartbeat timeout: one lost pong does not cost the lease.
+constexpr auto kKeepAlivePingPeriod = std::chrono::seconds(1);
+
 void lws_log_to_spdlog(int level, const char* line) {
   std::string text(line);
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
@@ -200,6 +203,10 @@ void WsServer::Impl::on_wake() {
   }
   const auto now = SteadyClock::now();
   for (WsSession* s : sessions) {
+    if (!s->ping_wanted && now - s->last_ping_sent >= kKeepAlivePingPeriod) {
+      s->ping_wanted = true;
+      lws_callback_on_writable(s->wsi);
+    }
     if (access != nullptr && !access->may_watch(s->info)) continue;
     // Half a control period of slack keeps a 20 Hz subscriber at 20 Hz on a 40 Hz stream.
     const auto period = std::chrono::duration<double>(1.0 / s->rate_hz - 0.0125);

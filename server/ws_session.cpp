@@ -46,12 +46,35 @@ void handle_message(WsServer::Impl& im, WsSession* s, const std::string& text) {
   im.service_access();
 }
 
-// Sends one message: the oldest queued reply or notice first, else the newest state frame.
+// Writes a keep-alive ping. Every RFC 6455 client (browsers included) answers with a pong
+// by itself; a client that has vanished, hangs or stopped reading does not, and its control
+// lease expires (LWS_CALLBACK_RECEIVE_PONG is the only renewal besides commands).
+int write_ping(WsSession* s, SteadyClock::time_point now) {
+  static constexpr char kPayload[] = "safenav";
+  constexpr std::size_t kLen = sizeof kPayload - 1;
+  unsigned char buf[LWS_PRE + kLen];
+  std::memcpy(buf + LWS_PRE, kPayload, kLen);
+  if (lws_write(s->wsi, buf + LWS_PRE, kLen, LWS_WRITE_PING) < static_cast<int>(kLen)) {
+    spdlog::warn("session {} ({}): ping failed, closing", s->info.id, s->info.peer);
+    return -1;
+  }
+  s->ping_wanted = false;
+  s->last_ping_sent = now;
+  return 0;
+}
+
+// Sends one message: a due ping first, then the oldest queued reply or notice, else the newest
+// state frame.
 int write_one(WsServer::Impl& im, WsSession* s) {
+  const auto now = SteadyClock::now();
+  if (s->ping_wanted) {
+    if (write_ping(s, now) != 0) return -1;
+    if (!s->outbox.empty() || s->state_wanted) lws_callback_on_writable(s->wsi);
+    return 0;
+  }
   const std::string* message = nullptr;
   bool from_outbox = false;
   bool with_scan = false;
-  const auto now = SteadyClock::now();
   if (!s->outbox.empty()) {
     message = &s->outbox.front();
     from_outbox = true;
@@ -80,13 +103,6 @@ int write_one(WsServer::Impl& im, WsSession* s) {
     s->outbox.pop_front();
   } else {
     s->state_wanted = false;
-    if (im.access != nullptr && now - s->last_ping_sent >= std::chrono::seconds(1)) {
-      // The client is draining its stream: that renews its control lease (once a second, so it
-      // costs one rate-limit token). A client that stops reading stops being writable once the
-      // socket buffers fill, and its lease expires; see docs/security.md "Integration status".
-      s->last_ping_sent = now;
-      im.access->alive(s->info);
-    }
     s->last_state_seq = im.frame_seq;
     s->last_state_sent = now;
     if (with_scan) {
@@ -199,7 +215,9 @@ int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
       return write_one(*im, pss->session);
 
     case LWS_CALLBACK_RECEIVE_PONG:
-      if (pss->session != nullptr && im->access != nullptr) im->access->alive(pss->session->info);
+      if (pss->session == nullptr) return 0;
+      pss->session->last_pong = SteadyClock::now();
+      if (im->access != nullptr) im->access->alive(pss->session->info);
       return 0;
 
     case LWS_CALLBACK_CLOSED: {

@@ -50,3 +50,4 @@ endif()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/safety.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/devices.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/load.cmake OPTIONAL)
