@@ -125,9 +125,6 @@ int main(int argc, char** argv) {
       wc.tls_cert = nc.security.tls->cert;
       wc.tls_key = nc.security.tls->key;
     }
-    wc.ping_hangup_s = static_cast<unsigned>(std::max<long long>(
-        2, std::chrono::duration_cast<std::chrono::seconds>(nc.security.lease.heartbeat_timeout)
-               .count()));
     if (!nc.web_root.empty()) wc.uplot_root = nc.web_root / "node_modules" / "uplot" / "dist";
     WsServer server(runtime, wc);
     // Built once the port is bound: the origin policy names the actual port (--port 0).

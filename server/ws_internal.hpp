@@ -33,8 +33,9 @@ struct WsSession {
   bool ping_wanted{false};                   ///< a keep-alive ping is due for this session
   std::uint64_t last_state_seq{0};
   std::uint64_t last_scan_seq{0};
-  bool state_wanted{false};  ///< a newer frame is due for this session
-  std::string rx;            ///< fragments of the message being received
+  bool state_wanted{false};               ///< a newer frame is due for this session
+  std::uint64_t state_frames_skipped{0};  ///< due frames left out: the socket was still full
+  std::string rx;                         ///< fragments of the message being received
   bool rx_too_large{false};
   std::vector<unsigned char> tx;  ///< LWS_PRE + message, reused between sends
 };

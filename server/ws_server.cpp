@@ -109,8 +109,9 @@ WsServer::WsServer(Runtime& runtime, WsServerConfig config)
     info.ssl_cert_filepath = im.config.tls_cert.c_str();
     info.ssl_private_key_filepath = im.config.tls_key.c_str();
   }
-  // lws pings a WebSocket client that has been silent this long and hangs up if nothing comes
-  // back: a vanished lease holder is noticed even when its TCP connection stays half-open.
+  // lws pings a connection that has been silent this long and hangs up if nothing comes back:
+  // half-open sockets of vanished clients are reclaimed. The lease has its own, faster
+  // keep-alive (kKeepAlivePingPeriod pings, pongs renew it).
   im.keepalive.secs_since_valid_ping = static_cast<std::uint16_t>(im.config.ping_after_s);
   im.keepalive.secs_since_valid_hangup = static_cast<std::uint16_t>(im.config.ping_hangup_s);
   info.retry_and_idle_policy = &im.keepalive;

@@ -24,9 +24,11 @@ struct WsServerConfig {
   std::size_t max_outbox_bytes{4u << 20};  ///< per-session queue cap before it is dropped [bytes]
   std::string tls_cert;                    ///< PEM certificate; empty = plain HTTP/WS
   std::string tls_key;                     ///< PEM private key (with tls_cert)
-  /// A silent WebSocket client is pinged after this long, and dropped after ping_hangup_s [s].
-  unsigned ping_after_s{1};
-  unsigned ping_hangup_s{3};
+  /// lws's own dead-socket reaper: a connection with no pong for ping_hangup_s is closed [s].
+  /// Generous on purpose: a slow reader's pong can sit behind its socket buffers, and the
+  /// control lease does not depend on it (the lease expires after 3 s without a pong).
+  unsigned ping_after_s{5};
+  unsigned ping_hangup_s{30};
 };
 
 class WsServer {

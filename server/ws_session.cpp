@@ -1,7 +1,9 @@
 // The WebSocket protocol "safenav.v1": hello on connect, commands in, acks / errors /
 // notices / state frames out. Runs on the lws thread.
 
+#include <linux/sockios.h>
 #include <spdlog/spdlog.h>
+#include <sys/ioctl.h>
 
 #include <algorithm>
 #include <cstring>
@@ -16,6 +18,18 @@ namespace safenav::server {
 namespace {
 
 constexpr std::size_t kMaxOutgoingBytes = 1u << 20;
+// A state frame is written only while fewer bytes than this many frames are still in the
+// socket (unsent or unacknowledged): enough to keep a 20 Hz stream flowing over a 100 ms link,
+// few enough that a slow reader always gets recent state (coalescing, not queueing).
+constexpr std::size_t kMaxStateFramesInSocket = 2;
+
+// Bytes written to the TCP socket that the peer has not acknowledged yet; 0 if unknown.
+std::size_t socket_backlog_bytes(lws* wsi) {
+  int queued = 0;
+  const int fd = lws_get_socket_fd(wsi);
+  if (fd < 0 || ioctl(fd, SIOCOUTQ, &queued) != 0 || queued < 0) return 0;
+  return static_cast<std::size_t>(queued);
+}
 
 void handle_message(WsServer::Impl& im, WsSession* s, const std::string& text) {
   ParseResult parsed = parse_command(text);
@@ -83,6 +97,12 @@ int write_one(WsServer::Impl& im, WsSession* s) {
         im.frame_scan_seq != s->last_scan_seq &&
         now - s->last_scan_sent >= std::chrono::duration<double>(1.0 / im.config.scan_rate_hz);
     message = with_scan ? &im.state_with_scan : &im.state_no_scan;
+    if (socket_backlog_bytes(s->wsi) > kMaxStateFramesInSocket * message->size()) {
+      // The client is not keeping up: leave the frame out rather than let the kernel queue
+      // grow (its send buffer autotunes to megabytes). The next wake offers the newest frame.
+      ++s->state_frames_skipped;
+      return 0;
+    }
   } else {
     return 0;
   }
