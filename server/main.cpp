@@ -133,6 +133,7 @@ int main(int argc, char** argv) {
     for (const auto& w : acl.warnings()) spdlog::warn("safenav: {}", w);
     AccessGate gate(runtime, acl, &audit);
     server.set_access(&gate);
+    server.set_run_log(run_log.get());
     runtime.set_wake([&server] { server.wake(); });
     g_server = &server;
     std::signal(SIGINT, on_signal);
@@ -145,6 +146,7 @@ int main(int argc, char** argv) {
     server.run();
     g_server = nullptr;
     server.set_access(nullptr);  // the gate dies before the server's sockets do
+    server.set_run_log(nullptr);
     runtime.stop();
     spdlog::info("safenav: stopped");
     return 0;

@@ -15,6 +15,10 @@
 #include "server/telemetry.hpp"
 #include "server/ws_server.hpp"
 
+namespace safenav::logging {
+class RunLog;
+}
+
 namespace safenav::server {
 
 using SteadyClock = std::chrono::steady_clock;
@@ -75,8 +79,10 @@ struct WsServer::Impl {
   int bound_port{0};
   std::atomic<bool> stop{false};  // any thread
 
-  AccessGate* access{nullptr};  ///< role / lease / audit checks; null = everything allowed
-  lws_retry_bo_t keepalive{};   ///< WebSocket ping policy (dead-client detection)
+  AccessGate* access{nullptr};        ///< role / lease / audit checks; null = everything allowed
+  logging::RunLog* run_log{nullptr};  ///< events and sampled state; null = not logged
+  SteadyClock::time_point last_state_logged{};
+  lws_retry_bo_t keepalive{};  ///< WebSocket ping policy (dead-client detection)
   std::vector<WsSession*> sessions;
   std::uint64_t next_session{1};
 
@@ -101,6 +107,8 @@ struct WsServer::Impl {
   void broadcast(const std::string& message);
   /// Broadcasts the access gate's events and expires a silent control-lease holder.
   void service_access();
+  /// Appends events and (at most every kRunLogStatePeriod) a state summary to the run log.
+  void log_run(const std::vector<std::string>& notices, SteadyClock::time_point now);
 };
 
 /// The WebSocket protocol callback (ws_session.cpp).

@@ -3,15 +3,21 @@
 #include <arpa/inet.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "server/access_gate.hpp"
+#include "server/logging/run_log.hpp"
 #include "server/protocol.hpp"
 #include "server/runtime.hpp"
 #include "server/ws_internal.hpp"
 
 namespace safenav::server {
 namespace {
+
+// The run log's state sample period: 2 Hz, so a crash loses at most the last second of state
+// together with the writer's <= 1 s flush bound (docs/safety.md "Run log").
+constexpr auto kRunLogStatePeriod = std::chrono::milliseconds(500);
 
 // Three pings per 3 s lease heartbeat timeout: one lost pong does not cost the lease.
 constexpr auto kKeepAlivePingPeriod = std::chrono::seconds(1);
@@ -156,6 +162,36 @@ void WsServer::wake() { lws_cancel_service(impl_->context); }
 
 void WsServer::set_access(AccessGate* gate) { impl_->access = gate; }
 
+void WsServer::set_run_log(logging::RunLog* log) { impl_->run_log = log; }
+
+void WsServer::Impl::log_run(const std::vector<std::string>& notices, SteadyClock::time_point now) {
+  for (const auto& n : notices) {
+    auto event = nlohmann::json::parse(n, nullptr, false);
+    if (event.is_discarded() || event.value("type", "") != protocol::type::kEvent) continue;
+    event.erase("type");
+    run_log->append("event", std::move(event));
+  }
+  if (frame_seq == 0 || now - last_state_logged < kRunLogStatePeriod) return;
+  last_state_logged = now;
+  const TelemetryFrame& f = *frame;
+  auto pose = [](const Pose2& p) { return nlohmann::json{{"x", p.x}, {"y", p.y}, {"yaw", p.yaw}}; };
+  run_log->append(
+      "state",
+      {{"seq", f.seq},
+       {"t_server", f.t},
+       {"pose", pose(f.pose)},
+       {"velocity", {{"v", f.velocity.v}, {"omega", f.velocity.omega}}},
+       {"command", {{"v", f.command.v}, {"omega", f.command.omega}}},
+       {"nav", to_string(f.nav)},
+       {"goal", f.has_goal ? pose(f.goal) : nlohmann::json(nullptr)},
+       {"mission", {{"index", f.mission_index}, {"count", f.mission_count}}},
+       {"min_clearance",
+        std::isfinite(f.min_clearance) ? nlohmann::json(f.min_clearance) : nlohmann::json(nullptr)},
+       {"z_safe", f.z_safe},
+       {"estop", f.estop}},
+      logging::RecordPriority::state);
+}
+
 void WsServer::Impl::service_access() {
   if (access == nullptr) return;
   access->poll();
@@ -183,9 +219,11 @@ void WsServer::Impl::on_wake() {
   runtime.drain_notices(&notices);
   for (const auto& n : notices) broadcast(n);
 
-  if (!runtime.read_telemetry(&telemetry_seen, frame.get())) return;
+  const bool fresh = runtime.read_telemetry(&telemetry_seen, frame.get());
+  if (fresh) frame_seq = frame->seq;
+  if (run_log != nullptr) log_run(notices, SteadyClock::now());
+  if (!fresh) return;
   // Serialise once for every session; sessions that are not due simply skip this frame.
-  frame_seq = frame->seq;
   const nlohmann::json devices = runtime.devices();
   nlohmann::json message = state_message(*frame, false);
   message["devices"] = devices;

@@ -10,6 +10,10 @@
 #include <memory>
 #include <string>
 
+namespace safenav::logging {
+class RunLog;
+}
+
 namespace safenav::server {
 
 class Runtime;
@@ -54,6 +58,10 @@ class WsServer {
   /// Before run(): every message then passes the access gate (roles, lease, audit). The gate
   /// must outlive run(); without one every local session may do everything.
   void set_access(AccessGate* gate);
+
+  /// Before run(): events and the state (at kRunLogStateHz) go to this run log, next to the
+  /// audit records. It must outlive run(); null = no run log.
+  void set_run_log(logging::RunLog* log);
 
   struct Impl;
 

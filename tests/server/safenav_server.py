@@ -36,15 +36,15 @@ class Server:
             line = self.proc.stdout.readline()
             if not line:
                 break
-            m = re.search(r"safenav: open http://127\.0\.0\.1:(\d+)/", line)
+            m = re.search(r"safenav: open (https?)://127\.0\.0\.1:(\d+)/", line)
             if m:
-                self.port = int(m.group(1))
+                self.scheme, self.port = m.group(1), int(m.group(2))
                 break
         if self.port is None:
             self.stop()
             raise RuntimeError("safenav did not start: " + "".join(self.stderr_lines[-20:]))
         threading.Thread(target=self.proc.stdout.read, daemon=True).start()
-        self.base = "http://127.0.0.1:%d" % self.port
+        self.base = "%s://127.0.0.1:%d" % (self.scheme, self.port)
 
     def _drain_stderr(self):
         for line in self.proc.stderr:
