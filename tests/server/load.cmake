@@ -2,6 +2,12 @@
 # starts its own `safenav --port 0` on 127.0.0.1 (see tests/server/safenav_server.py).
 # Included by tests/server/CMakeLists.txt.
 
+if(TARGET safenav_server)
+  add_executable(server_realtime_test realtime_test.cpp)
+  target_link_libraries(server_realtime_test PRIVATE safenav_server GTest::gmock_main)
+  gtest_discover_tests(server_realtime_test PROPERTIES LABELS "server;unit" DISCOVERY_TIMEOUT 60)
+endif()
+
 if(TARGET safenav)
   foreach(suite api_keepalive api_load api_tls api_restart)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.py)
