@@ -90,7 +90,7 @@ struct WsServer::Impl {
   std::unique_ptr<TelemetryFrame> frame{std::make_unique<TelemetryFrame>()};
   std::string state_with_scan;  ///< newest frame, serialised once
   std::string state_no_scan;
-  std::uint64_t frame_seq{0};
+  std::uint64_t frame_seq{0};  ///< seq of the frame in state_with_scan / state_no_scan
   std::uint64_t frame_scan_seq{0};
 
   // lws keeps pointers into these for the context's lifetime.

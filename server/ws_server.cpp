@@ -171,7 +171,7 @@ void WsServer::Impl::log_run(const std::vector<std::string>& notices, SteadyCloc
     event.erase("type");
     run_log->append("event", std::move(event));
   }
-  if (frame_seq == 0 || now - last_state_logged < kRunLogStatePeriod) return;
+  if (frame->seq == 0 || now - last_state_logged < kRunLogStatePeriod) return;
   last_state_logged = now;
   const TelemetryFrame& f = *frame;
   auto pose = [](const Pose2& p) { return nlohmann::json{{"x", p.x}, {"y", p.y}, {"yaw", p.yaw}}; };
@@ -220,10 +220,27 @@ void WsServer::Impl::on_wake() {
   for (const auto& n : notices) broadcast(n);
 
   const bool fresh = runtime.read_telemetry(&telemetry_seen, frame.get());
-  if (fresh) frame_seq = frame->seq;
-  if (run_log != nullptr) log_run(notices, SteadyClock::now());
+  const auto now = SteadyClock::now();
+  if (run_log != nullptr) log_run(notices, now);
   if (!fresh) return;
-  // Serialise once for every session; sessions that are not due simply skip this frame.
+  bool any_due = false;
+  for (WsSession* s : sessions) {
+    if (!s->ping_wanted && now - s->last_ping_sent >= kKeepAlivePingPeriod) {
+      s->ping_wanted = true;
+      lws_callback_on_writable(s->wsi);
+    }
+    if (access != nullptr && !access->may_watch(s->info)) continue;
+    // Half a control period of slack keeps a 20 Hz subscriber at 20 Hz on a 40 Hz stream.
+    const auto period = std::chrono::duration<double>(1.0 / s->rate_hz - 0.0125);
+    if (now - s->last_state_sent >= period) {
+      s->state_wanted = true;
+      any_due = true;
+    }
+  }
+  // Serialised once for every session, and only when someone is due: at 20 Hz subscriptions
+  // every other 40 Hz frame costs the lws thread nothing.
+  if (!any_due) return;
+  frame_seq = frame->seq;
   const nlohmann::json devices = runtime.devices();
   nlohmann::json message = state_message(*frame, false);
   message["devices"] = devices;
@@ -240,19 +257,8 @@ void WsServer::Impl::on_wake() {
   } else {
     state_with_scan = state_no_scan;
   }
-  const auto now = SteadyClock::now();
   for (WsSession* s : sessions) {
-    if (!s->ping_wanted && now - s->last_ping_sent >= kKeepAlivePingPeriod) {
-      s->ping_wanted = true;
-      lws_callback_on_writable(s->wsi);
-    }
-    if (access != nullptr && !access->may_watch(s->info)) continue;
-    // Half a control period of slack keeps a 20 Hz subscriber at 20 Hz on a 40 Hz stream.
-    const auto period = std::chrono::duration<double>(1.0 / s->rate_hz - 0.0125);
-    if (now - s->last_state_sent >= period) {
-      s->state_wanted = true;
-      lws_callback_on_writable(s->wsi);
-    }
+    if (s->state_wanted) lws_callback_on_writable(s->wsi);
   }
 }
 
