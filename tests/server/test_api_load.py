@@ -77,6 +77,20 @@ class TwoHundredSessions(unittest.TestCase):
         print("rss kB: first %d max %d; slow lag max %d cycles; http polls %d"
               % (r["rss_kb"][0], max(r["rss_kb"]), max(lags), len(r["http"])), flush=True)
 
+    def test_a_flooding_client_is_rate_limited_but_its_emergency_stop_is_not(self):
+        # docs/security.md "Rate limits": 50 messages/s sustained, burst 100; estop bypasses.
+        c = self.server.connect()
+        self.addCleanup(c.close)
+        for i in range(400):
+            c.send({"op": "get_params", "id": "flood-%d" % i})
+        limited = c.next_of("error", timeout=10, where=lambda m: m.get("code") == "rate_limited")
+        self.assertIn("too many messages", limited["message"])
+        ack = c.request({"op": "estop", "reason": "flood test"})
+        self.assertEqual(ack["type"], "ack", ack)
+        self.assertTrue(c.latest_state(where=lambda s: s["estop"]["engaged"])["estop"]["engaged"])
+        time.sleep(2.5)  # the bucket refills; only then may the same client release
+        self.assertEqual(c.request({"op": "release"})["type"], "ack")
+
     async def load(self):
         port, pid = self.server.port, self.server.proc.pid
         subscribe = json.dumps({"op": "subscribe", "rate_hz": 20})
