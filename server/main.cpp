@@ -140,6 +140,9 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, on_signal);
     // A peer that hangs up is an I/O error to handle, never a reason for the process to die.
     std::signal(SIGPIPE, SIG_IGN);
+    // Likewise a file-size limit (ulimit -f): the run log's write fails with EFBIG and is
+    // counted and reported, instead of SIGXFSZ killing the controller.
+    std::signal(SIGXFSZ, SIG_IGN);
     runtime.start();
     std::cout << "safenav: open " << (nc.security.tls ? "https" : "http") << "://" << wc.listen
               << ":" << server.port() << "/" << std::endl;

@@ -82,7 +82,8 @@ struct WsServer::Impl {
   AccessGate* access{nullptr};        ///< role / lease / audit checks; null = everything allowed
   logging::RunLog* run_log{nullptr};  ///< events and sampled state; null = not logged
   SteadyClock::time_point last_state_logged{};
-  lws_retry_bo_t keepalive{};  ///< WebSocket ping policy (dead-client detection)
+  std::uint64_t run_log_errors_seen{0};  ///< write errors already reported as an event
+  lws_retry_bo_t keepalive{};            ///< WebSocket ping policy (dead-client detection)
   std::vector<WsSession*> sessions;
   std::uint64_t next_session{1};
 

@@ -173,6 +173,18 @@ void WsServer::Impl::log_run(const std::vector<std::string>& notices, SteadyCloc
   }
   if (frame->seq == 0 || now - last_state_logged < kRunLogStatePeriod) return;
   last_state_logged = now;
+  const std::uint64_t errors = run_log->stats().write_errors;
+  if (errors != run_log_errors_seen) {
+    // The log cannot say this about itself: tell the operator, keep driving (a full disk is
+    // no reason to stop the robot, but it is a reason to know the log is incomplete).
+    const std::string message = "run log: " + std::to_string(errors - run_log_errors_seen) +
+                                " write(s) failed (disk full or file too large?); records lost";
+    spdlog::error("{}", message);
+    broadcast(nlohmann::json{
+        {"type", protocol::type::kEvent}, {"level", "error"}, {"message", message}, {"t", frame->t}}
+                  .dump());
+    run_log_errors_seen = errors;
+  }
   const TelemetryFrame& f = *frame;
   auto pose = [](const Pose2& p) { return nlohmann::json{{"x", p.x}, {"y", p.y}, {"yaw", p.yaw}}; };
   run_log->append(

@@ -21,13 +21,13 @@ SUBPROTOCOL = "safenav.v1"
 class Server:
     """A safenav process on an ephemeral port; stop() kills it."""
 
-    def __init__(self, *extra_args):
+    def __init__(self, *extra_args, preexec_fn=None):
         binary = os.environ.get("SAFENAV_BIN")
         if not binary:
             raise RuntimeError("SAFENAV_BIN is not set (ctest sets it)")
         self.proc = subprocess.Popen(
             [binary, "--port", "0", "--log-level", "warn", *extra_args],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
         self.port = None
         self.stderr_lines = []
         threading.Thread(target=self._drain_stderr, daemon=True).start()

@@ -11,6 +11,7 @@ import glob
 import hashlib
 import json
 import os
+import resource
 import tempfile
 import time
 import unittest
@@ -110,6 +111,33 @@ class RestartAfterKill(unittest.TestCase):
         self.assertEqual(new_records[-1]["type"], "log_end")  # a clean stop (SIGTERM) this time
         self.assertFalse([r for r in new_records if r["type"] == "audit"
                           and r.get("op") in ("goal", "mission", "resume")])
+
+
+class RunLogDiskFull(unittest.TestCase):
+    def test_failed_log_writes_are_reported_and_the_server_keeps_running(self):
+        # A file-size limit makes write(2) fail with EFBIG once the file reaches it (and would
+        # raise SIGXFSZ, which must not kill the server): the stand-in for a full disk.
+        tmp = tempfile.TemporaryDirectory()
+        self.addCleanup(tmp.cleanup)
+        limit = 6 * 1024  # [bytes] a few seconds of state samples (~1 kB/s)
+
+        def limit_file_size():
+            resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+        server = Server("--log-dir", os.path.join(tmp.name, "log"), preexec_fn=limit_file_size)
+        self.addCleanup(server.stop)
+        c = server.connect()
+        self.addCleanup(c.close)
+        ev = c.next_of("event", timeout=60, where=lambda m: "run log" in m["message"])
+        self.assertEqual(ev["level"], "error")
+        self.assertIn("write(s) failed", ev["message"])
+        self.assertIsNone(server.proc.poll(), "the server died")
+        status, _, health = server.http("GET", "/api/v1/health")
+        self.assertEqual(status, 200)
+        self.assertGreater(c.latest_state()["seq"], 0)
+        files = glob.glob(os.path.join(tmp.name, "log", "run-*.jsonl"))
+        self.assertEqual(len(files), 1)
+        self.assertLessEqual(os.path.getsize(files[0]), limit)
 
 
 if __name__ == "__main__":
