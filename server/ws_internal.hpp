@@ -31,6 +31,7 @@ struct WsSession {
   std::size_t outbox_bytes{0};
   double rate_hz{20.0};
   SteadyClock::time_point last_state_sent{};
+  double last_state_due_t{-1e9};  ///< frame time [s] at which a state frame was last due
   SteadyClock::time_point last_scan_sent{};
   SteadyClock::time_point last_ping_sent{};  ///< last keep-alive ping written
   SteadyClock::time_point last_pong{};       ///< last pong received (renews the control lease)

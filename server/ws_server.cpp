@@ -235,6 +235,7 @@ void WsServer::Impl::on_wake() {
   const auto now = SteadyClock::now();
   if (run_log != nullptr) log_run(notices, now);
   if (!fresh) return;
+  const double runtime_period_s = frame->loop_period_ms * 1e-3;
   bool any_due = false;
   for (WsSession* s : sessions) {
     if (!s->ping_wanted && now - s->last_ping_sent >= kKeepAlivePingPeriod) {
@@ -242,9 +243,12 @@ void WsServer::Impl::on_wake() {
       lws_callback_on_writable(s->wsi);
     }
     if (access != nullptr && !access->may_watch(s->info)) continue;
+    // Due by the frames' own time stamps (regular, from the control loop), not by when this
+    // thread got round to it: lws-thread jitter then cannot raise a 20 Hz subscription to 24 Hz.
     // Half a control period of slack keeps a 20 Hz subscriber at 20 Hz on a 40 Hz stream.
-    const auto period = std::chrono::duration<double>(1.0 / s->rate_hz - 0.0125);
-    if (now - s->last_state_sent >= period) {
+    const double period = 1.0 / s->rate_hz - 0.5 * runtime_period_s;
+    if (s->state_wanted || frame->t - s->last_state_due_t >= period) {
+      if (!s->state_wanted) s->last_state_due_t = frame->t;
       s->state_wanted = true;
       any_due = true;
     }
