@@ -6,7 +6,7 @@ Usage: bench/bench_server_load.py build/release/server/safenav [clients=50] [sec
 
 Starts `safenav --port 0` on 127.0.0.1 (with --realtime: SCHED_FIFO control thread), then
   1. idle:   no client for `seconds`;
-  2. loaded: `clients` sessions subscribed at --rate-hz for `seconds`, all in this one asyncio
+  2. loaded: `clients` sessions subscribed at --rate-hz for 1 s warm-up + `seconds`, all in one asyncio
      process (tests/server/ws_asyncio.py), so the generator really offers clients x rate;
 and reads the loop's start-to-start period percentiles over the last 400 cycles (10 s at 40 Hz)
 from /api/v1/health after each phase. Prints one JSON object: the periods, the frames each
@@ -27,6 +27,7 @@ from safenav_server import Server  # noqa: E402
 from ws_asyncio import Session, state_seq  # noqa: E402
 
 TICKS = os.sysconf("SC_CLK_TCK")
+WARMUP_S = 1.0
 
 
 def cpu_s(pid):
@@ -47,7 +48,11 @@ async def offer_load(port, clients, rate_hz, seconds):
     for s in sessions:
         s.send_text(json.dumps({"op": "subscribe", "rate_hz": rate_hz}))
     counts = [0] * clients
-    end = time.monotonic() + seconds
+    spans = [[None, None] for _ in range(clients)]  # first and last state seq counted
+    # Frames that piled up in the first sessions' sockets while the others connected are read
+    # during a warm-up second and not counted: the count is what the server sends per second.
+    start = time.monotonic() + WARMUP_S
+    end = start + seconds
 
     async def read(i, s):
         while time.monotonic() < end:
@@ -57,11 +62,14 @@ async def offer_load(port, clients, rate_hz, seconds):
                 continue
             if m is None:
                 return
-            if state_seq(m) is not None:
+            seq = state_seq(m)
+            if seq is not None and time.monotonic() >= start:
                 counts[i] += 1
+                spans[i][0] = seq if spans[i][0] is None else spans[i][0]
+                spans[i][1] = seq
 
     await asyncio.gather(*[read(i, s) for i, s in enumerate(sessions)])
-    return sessions, counts
+    return sessions, counts, spans
 
 
 def main():
@@ -84,7 +92,7 @@ def main():
         idle["server_cpu_percent"] = 100 * (cpu_s(pid) - c0) / (time.monotonic() - t0)
 
         t0, c0, g0 = time.monotonic(), cpu_s(pid), time.process_time()
-        sessions, counts = asyncio.run(
+        sessions, counts, spans = asyncio.run(
             offer_load(server.port, args.clients, args.rate_hz, args.seconds))
         wall = time.monotonic() - t0
         loaded = loop_figures(server)
@@ -94,6 +102,14 @@ def main():
         loaded["frames_per_client_hz"] = {"min": per_client[0],
                                           "median": per_client[len(per_client) // 2],
                                           "max": per_client[-1]}
+        # The same in robot time: frames over the span of control cycles they came from. A
+        # generator that falls behind still reads every frame, later: this rate is the server's.
+        cycle_s = loaded["period_ms"] * 1e-3
+        by_seq = sorted((n - 1) / ((b - a) * cycle_s) for n, (a, b) in zip(counts, spans)
+                        if n > 1 and b > a)
+        loaded["frames_per_client_hz_by_cycle"] = {"min": by_seq[0],
+                                                   "median": by_seq[len(by_seq) // 2],
+                                                   "max": by_seq[-1]}
         loaded["frames_total"] = sum(counts)
         for s in sessions:
             s.close()
