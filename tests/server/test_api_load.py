@@ -12,6 +12,7 @@ bench/bench_server_load.py, not to a test).
 """
 import asyncio
 import json
+import os
 import time
 import unittest
 import urllib.request
@@ -30,6 +31,11 @@ CYCLE_HZ = 40.0           # the control loop's rate: state seq counts cycles
 MAX_SLOW_LAG_CYCLES = 2 * CYCLE_HZ
 # Frames queued for 10 stalled sessions at 20 Hz x ~8 kB over 20 s would be ~32 MB.
 MAX_RSS_GROWTH_KB = 16 * 1024
+
+
+def asan_binary(path):
+    with open(path, "rb") as f:
+        return b"__asan_init" in f.read()
 
 
 def rss_kb(pid):
@@ -64,9 +70,12 @@ class TwoHundredSessions(unittest.TestCase):
         self.assertGreater(len(lags), 0)
         self.assertLess(max(lags), MAX_SLOW_LAG_CYCLES,
                         "slow reader lag %d cycles: frames are queued, not coalesced" % max(lags))
-        # Bounded memory while 10 sessions never read.
+        # Bounded memory while 10 sessions never read. Under AddressSanitizer RSS measures its
+        # quarantine of freed blocks (up to 256 MB), not our queues: there LeakSanitizer and the
+        # Release run of this test carry the check.
         growth = max(r["rss_kb"]) - r["rss_kb"][0]
-        self.assertLess(growth, MAX_RSS_GROWTH_KB, "server RSS grew by %d kB" % growth)
+        if not asan_binary(os.environ["SAFENAV_BIN"]):
+            self.assertLess(growth, MAX_RSS_GROWTH_KB, "server RSS grew by %d kB" % growth)
         # HTTP kept answering, and the emergency stop went through.
         self.assertGreater(len(r["http"]), 20)
         self.assertEqual({status for status, _ in r["http"]}, {200}, r["http"][-5:])
