@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   std::string config_file, map, listen, base, laser, laser_model, web_root;
   int port = -1;
   double rate = 0.0;
+  bool realtime = false;
+  int realtime_priority = 0;
   std::vector<std::string> params;
   std::vector<double> initial_pose;
   std::string log_level = "info";
@@ -53,6 +55,12 @@ int main(int argc, char** argv) {
   app.add_option("--web-root", web_root,
                  "folder with the web UI (default: web/ of the source tree)");
   app.add_option("--rate", rate, "control loop rate [Hz] (default 40)");
+  app.add_flag("--realtime", realtime,
+               "run the control thread SCHED_FIFO with locked memory (needs CAP_SYS_NICE and "
+               "CAP_IPC_LOCK; if refused, says so in the log and runs on normally)");
+  app.add_option("--realtime-priority", realtime_priority,
+                 "SCHED_FIFO priority of the control thread, 1..99 (default 80; implies "
+                 "--realtime)");
   app.add_option("--initial-pose", initial_pose, "X Y YAW: start pose in the map [m m rad]")
       ->expected(3);
   app.add_option("--param", params, "NAME=VALUE parameter override (repeatable), e.g. z_safe=0.4");
@@ -81,6 +89,11 @@ int main(int argc, char** argv) {
     if (!laser_model.empty()) rc.laser_model = laser_model;
     if (!web_root.empty()) nc.web_root = web_root;
     if (rate > 0.0) rc.rate_hz = rate;
+    if (realtime) rc.realtime.enabled = true;
+    if (realtime_priority != 0) {
+      rc.realtime.enabled = true;
+      rc.realtime.priority = realtime_priority;
+    }
     if (initial_pose.size() == 3) {
       rc.initial_pose = safenav::Pose2{initial_pose[0], initial_pose[1], initial_pose[2]};
     }
@@ -112,9 +125,6 @@ int main(int argc, char** argv) {
       wc.tls_cert = nc.security.tls->cert;
       wc.tls_key = nc.security.tls->key;
     }
-    wc.ping_hangup_s = static_cast<unsigned>(std::max<long long>(
-        2, std::chrono::duration_cast<std::chrono::seconds>(nc.security.lease.heartbeat_timeout)
-               .count()));
     if (!nc.web_root.empty()) wc.uplot_root = nc.web_root / "node_modules" / "uplot" / "dist";
     WsServer server(runtime, wc);
     // Built once the port is bound: the origin policy names the actual port (--port 0).
@@ -123,18 +133,23 @@ int main(int argc, char** argv) {
     for (const auto& w : acl.warnings()) spdlog::warn("safenav: {}", w);
     AccessGate gate(runtime, acl, &audit);
     server.set_access(&gate);
+    server.set_run_log(run_log.get());
     runtime.set_wake([&server] { server.wake(); });
     g_server = &server;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     // A peer that hangs up is an I/O error to handle, never a reason for the process to die.
     std::signal(SIGPIPE, SIG_IGN);
+    // Likewise a file-size limit (ulimit -f): the run log's write fails with EFBIG and is
+    // counted and reported, instead of SIGXFSZ killing the controller.
+    std::signal(SIGXFSZ, SIG_IGN);
     runtime.start();
     std::cout << "safenav: open " << (nc.security.tls ? "https" : "http") << "://" << wc.listen
               << ":" << server.port() << "/" << std::endl;
     server.run();
     g_server = nullptr;
     server.set_access(nullptr);  // the gate dies before the server's sockets do
+    server.set_run_log(nullptr);
     runtime.stop();
     spdlog::info("safenav: stopped");
     return 0;

@@ -15,6 +15,10 @@
 #include "server/telemetry.hpp"
 #include "server/ws_server.hpp"
 
+namespace safenav::logging {
+class RunLog;
+}
+
 namespace safenav::server {
 
 using SteadyClock = std::chrono::steady_clock;
@@ -27,12 +31,16 @@ struct WsSession {
   std::size_t outbox_bytes{0};
   double rate_hz{20.0};
   SteadyClock::time_point last_state_sent{};
+  double last_state_due_t{-1e9};  ///< frame time [s] at which a state frame was last due
   SteadyClock::time_point last_scan_sent{};
-  SteadyClock::time_point last_ping_sent{};  ///< last lease renewal by a drained state frame
+  SteadyClock::time_point last_ping_sent{};  ///< last keep-alive ping written
+  SteadyClock::time_point last_pong{};       ///< last pong received (renews the control lease)
+  bool ping_wanted{false};                   ///< a keep-alive ping is due for this session
   std::uint64_t last_state_seq{0};
   std::uint64_t last_scan_seq{0};
-  bool state_wanted{false};  ///< a newer frame is due for this session
-  std::string rx;            ///< fragments of the message being received
+  bool state_wanted{false};               ///< a newer frame is due for this session
+  std::uint64_t state_frames_skipped{0};  ///< due frames left out: the socket was still full
+  std::string rx;                         ///< fragments of the message being received
   bool rx_too_large{false};
   std::vector<unsigned char> tx;  ///< LWS_PRE + message, reused between sends
 };
@@ -72,8 +80,11 @@ struct WsServer::Impl {
   int bound_port{0};
   std::atomic<bool> stop{false};  // any thread
 
-  AccessGate* access{nullptr};  ///< role / lease / audit checks; null = everything allowed
-  lws_retry_bo_t keepalive{};   ///< WebSocket ping policy (dead-client detection)
+  AccessGate* access{nullptr};        ///< role / lease / audit checks; null = everything allowed
+  logging::RunLog* run_log{nullptr};  ///< events and sampled state; null = not logged
+  SteadyClock::time_point last_state_logged{};
+  std::uint64_t run_log_errors_seen{0};  ///< write errors already reported as an event
+  lws_retry_bo_t keepalive{};            ///< WebSocket ping policy (dead-client detection)
   std::vector<WsSession*> sessions;
   std::uint64_t next_session{1};
 
@@ -81,7 +92,7 @@ struct WsServer::Impl {
   std::unique_ptr<TelemetryFrame> frame{std::make_unique<TelemetryFrame>()};
   std::string state_with_scan;  ///< newest frame, serialised once
   std::string state_no_scan;
-  std::uint64_t frame_seq{0};
+  std::uint64_t frame_seq{0};  ///< seq of the frame in state_with_scan / state_no_scan
   std::uint64_t frame_scan_seq{0};
 
   // lws keeps pointers into these for the context's lifetime.
@@ -98,6 +109,8 @@ struct WsServer::Impl {
   void broadcast(const std::string& message);
   /// Broadcasts the access gate's events and expires a silent control-lease holder.
   void service_access();
+  /// Appends events and (at most every kRunLogStatePeriod) a state summary to the run log.
+  void log_run(const std::vector<std::string>& notices, SteadyClock::time_point now);
 };
 
 /// The WebSocket protocol callback (ws_session.cpp).

@@ -3,15 +3,24 @@
 #include <arpa/inet.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "server/access_gate.hpp"
+#include "server/logging/run_log.hpp"
 #include "server/protocol.hpp"
 #include "server/runtime.hpp"
 #include "server/ws_internal.hpp"
 
 namespace safenav::server {
 namespace {
+
+// The run log's state sample period: 2 Hz, so a crash loses at most the last second of state
+// together with the writer's <= 1 s flush bound (docs/safety.md "Run log").
+constexpr auto kRunLogStatePeriod = std::chrono::milliseconds(500);
+
+// Three pings per 3 s lease heartbeat timeout: one lost pong does not cost the lease.
+constexpr auto kKeepAlivePingPeriod = std::chrono::seconds(1);
 
 void lws_log_to_spdlog(int level, const char* line) {
   std::string text(line);
@@ -106,8 +115,9 @@ WsServer::WsServer(Runtime& runtime, WsServerConfig config)
     info.ssl_cert_filepath = im.config.tls_cert.c_str();
     info.ssl_private_key_filepath = im.config.tls_key.c_str();
   }
-  // lws pings a WebSocket client that has been silent this long and hangs up if nothing comes
-  // back: a vanished lease holder is noticed even when its TCP connection stays half-open.
+  // lws pings a connection that has been silent this long and hangs up if nothing comes back:
+  // half-open sockets of vanished clients are reclaimed. The lease has its own, faster
+  // keep-alive (kKeepAlivePingPeriod pings, pongs renew it).
   im.keepalive.secs_since_valid_ping = static_cast<std::uint16_t>(im.config.ping_after_s);
   im.keepalive.secs_since_valid_hangup = static_cast<std::uint16_t>(im.config.ping_hangup_s);
   info.retry_and_idle_policy = &im.keepalive;
@@ -152,6 +162,48 @@ void WsServer::wake() { lws_cancel_service(impl_->context); }
 
 void WsServer::set_access(AccessGate* gate) { impl_->access = gate; }
 
+void WsServer::set_run_log(logging::RunLog* log) { impl_->run_log = log; }
+
+void WsServer::Impl::log_run(const std::vector<std::string>& notices, SteadyClock::time_point now) {
+  for (const auto& n : notices) {
+    auto event = nlohmann::json::parse(n, nullptr, false);
+    if (event.is_discarded() || event.value("type", "") != protocol::type::kEvent) continue;
+    event.erase("type");
+    run_log->append("event", std::move(event));
+  }
+  if (frame->seq == 0 || now - last_state_logged < kRunLogStatePeriod) return;
+  last_state_logged = now;
+  const std::uint64_t errors = run_log->stats().write_errors;
+  if (errors != run_log_errors_seen) {
+    // The log cannot say this about itself: tell the operator, keep driving (a full disk is
+    // no reason to stop the robot, but it is a reason to know the log is incomplete).
+    const std::string message = "run log: " + std::to_string(errors - run_log_errors_seen) +
+                                " write(s) failed (disk full or file too large?); records lost";
+    spdlog::error("{}", message);
+    broadcast(nlohmann::json{
+        {"type", protocol::type::kEvent}, {"level", "error"}, {"message", message}, {"t", frame->t}}
+                  .dump());
+    run_log_errors_seen = errors;
+  }
+  const TelemetryFrame& f = *frame;
+  auto pose = [](const Pose2& p) { return nlohmann::json{{"x", p.x}, {"y", p.y}, {"yaw", p.yaw}}; };
+  run_log->append(
+      "state",
+      {{"seq", f.seq},
+       {"t_server", f.t},
+       {"pose", pose(f.pose)},
+       {"velocity", {{"v", f.velocity.v}, {"omega", f.velocity.omega}}},
+       {"command", {{"v", f.command.v}, {"omega", f.command.omega}}},
+       {"nav", to_string(f.nav)},
+       {"goal", f.has_goal ? pose(f.goal) : nlohmann::json(nullptr)},
+       {"mission", {{"index", f.mission_index}, {"count", f.mission_count}}},
+       {"min_clearance",
+        std::isfinite(f.min_clearance) ? nlohmann::json(f.min_clearance) : nlohmann::json(nullptr)},
+       {"z_safe", f.z_safe},
+       {"estop", f.estop}},
+      logging::RecordPriority::state);
+}
+
 void WsServer::Impl::service_access() {
   if (access == nullptr) return;
   access->poll();
@@ -179,8 +231,31 @@ void WsServer::Impl::on_wake() {
   runtime.drain_notices(&notices);
   for (const auto& n : notices) broadcast(n);
 
-  if (!runtime.read_telemetry(&telemetry_seen, frame.get())) return;
-  // Serialise once for every session; sessions that are not due simply skip this frame.
+  const bool fresh = runtime.read_telemetry(&telemetry_seen, frame.get());
+  const auto now = SteadyClock::now();
+  if (run_log != nullptr) log_run(notices, now);
+  if (!fresh) return;
+  const double runtime_period_s = frame->loop_period_ms * 1e-3;
+  bool any_due = false;
+  for (WsSession* s : sessions) {
+    if (!s->ping_wanted && now - s->last_ping_sent >= kKeepAlivePingPeriod) {
+      s->ping_wanted = true;
+      lws_callback_on_writable(s->wsi);
+    }
+    if (access != nullptr && !access->may_watch(s->info)) continue;
+    // Due by the frames' own time stamps (regular, from the control loop), not by when this
+    // thread got round to it: lws-thread jitter then cannot raise a 20 Hz subscription to 24 Hz.
+    // Half a control period of slack keeps a 20 Hz subscriber at 20 Hz on a 40 Hz stream.
+    const double period = 1.0 / s->rate_hz - 0.5 * runtime_period_s;
+    if (s->state_wanted || frame->t - s->last_state_due_t >= period) {
+      if (!s->state_wanted) s->last_state_due_t = frame->t;
+      s->state_wanted = true;
+      any_due = true;
+    }
+  }
+  // Serialised once for every session, and only when someone is due: at 20 Hz subscriptions
+  // every other 40 Hz frame costs the lws thread nothing.
+  if (!any_due) return;
   frame_seq = frame->seq;
   const nlohmann::json devices = runtime.devices();
   nlohmann::json message = state_message(*frame, false);
@@ -198,15 +273,8 @@ void WsServer::Impl::on_wake() {
   } else {
     state_with_scan = state_no_scan;
   }
-  const auto now = SteadyClock::now();
   for (WsSession* s : sessions) {
-    if (access != nullptr && !access->may_watch(s->info)) continue;
-    // Half a control period of slack keeps a 20 Hz subscriber at 20 Hz on a 40 Hz stream.
-    const auto period = std::chrono::duration<double>(1.0 / s->rate_hz - 0.0125);
-    if (now - s->last_state_sent >= period) {
-      s->state_wanted = true;
-      lws_callback_on_writable(s->wsi);
-    }
+    if (s->state_wanted) lws_callback_on_writable(s->wsi);
   }
 }
 

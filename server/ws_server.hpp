@@ -10,6 +10,10 @@
 #include <memory>
 #include <string>
 
+namespace safenav::logging {
+class RunLog;
+}
+
 namespace safenav::server {
 
 class Runtime;
@@ -24,9 +28,11 @@ struct WsServerConfig {
   std::size_t max_outbox_bytes{4u << 20};  ///< per-session queue cap before it is dropped [bytes]
   std::string tls_cert;                    ///< PEM certificate; empty = plain HTTP/WS
   std::string tls_key;                     ///< PEM private key (with tls_cert)
-  /// A silent WebSocket client is pinged after this long, and dropped after ping_hangup_s [s].
-  unsigned ping_after_s{1};
-  unsigned ping_hangup_s{3};
+  /// lws's own dead-socket reaper: a connection with no pong for ping_hangup_s is closed [s].
+  /// Generous on purpose: a slow reader's pong can sit behind its socket buffers, and the
+  /// control lease does not depend on it (the lease expires after 3 s without a pong).
+  unsigned ping_after_s{5};
+  unsigned ping_hangup_s{30};
 };
 
 class WsServer {
@@ -52,6 +58,10 @@ class WsServer {
   /// Before run(): every message then passes the access gate (roles, lease, audit). The gate
   /// must outlive run(); without one every local session may do everything.
   void set_access(AccessGate* gate);
+
+  /// Before run(): events and the state (at kRunLogStateHz) go to this run log, next to the
+  /// audit records. It must outlive run(); null = no run log.
+  void set_run_log(logging::RunLog* log);
 
   struct Impl;
 

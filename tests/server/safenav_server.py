@@ -21,13 +21,13 @@ SUBPROTOCOL = "safenav.v1"
 class Server:
     """A safenav process on an ephemeral port; stop() kills it."""
 
-    def __init__(self, *extra_args):
+    def __init__(self, *extra_args, preexec_fn=None):
         binary = os.environ.get("SAFENAV_BIN")
         if not binary:
             raise RuntimeError("SAFENAV_BIN is not set (ctest sets it)")
         self.proc = subprocess.Popen(
             [binary, "--port", "0", "--log-level", "warn", *extra_args],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
         self.port = None
         self.stderr_lines = []
         threading.Thread(target=self._drain_stderr, daemon=True).start()
@@ -36,15 +36,15 @@ class Server:
             line = self.proc.stdout.readline()
             if not line:
                 break
-            m = re.search(r"safenav: open http://127\.0\.0\.1:(\d+)/", line)
+            m = re.search(r"safenav: open (https?)://127\.0\.0\.1:(\d+)/", line)
             if m:
-                self.port = int(m.group(1))
+                self.scheme, self.port = m.group(1), int(m.group(2))
                 break
         if self.port is None:
             self.stop()
             raise RuntimeError("safenav did not start: " + "".join(self.stderr_lines[-20:]))
         threading.Thread(target=self.proc.stdout.read, daemon=True).start()
-        self.base = "http://127.0.0.1:%d" % self.port
+        self.base = "%s://127.0.0.1:%d" % (self.scheme, self.port)
 
     def _drain_stderr(self):
         for line in self.proc.stderr:
