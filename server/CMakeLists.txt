@@ -32,6 +32,8 @@ add_library(safenav_server STATIC
   ws_session.cpp
   http_api.cpp
   mission.cpp
+  mission_live.cpp
+  api_client.cpp
 )
 target_link_libraries(safenav_server
   PUBLIC safenav_server_protocol safenav_controller safenav_maps safenav_hardware

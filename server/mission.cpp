@@ -123,6 +123,35 @@ Mission load_mission(const std::filesystem::path& file) {
   return m;
 }
 
+const char* to_string(MissionEnd end) {
+  switch (end) {
+    case MissionEnd::Completed:
+      return "completed";
+    case MissionEnd::GoalFailed:
+      return "goal_failed";
+    case MissionEnd::Refused:
+      return "refused";
+    case MissionEnd::EmergencyStop:
+      return "emergency_stop";
+    case MissionEnd::ConnectionLost:
+      return "connection_lost";
+    case MissionEnd::Timeout:
+      return "timeout";
+  }
+  return "?";
+}
+
+int exit_code(MissionEnd end) {
+  switch (end) {
+    case MissionEnd::Completed:
+      return 0;
+    case MissionEnd::ConnectionLost:
+      return 3;
+    default:
+      return 1;
+  }
+}
+
 nlohmann::json to_json(const MissionReport& r) {
   nlohmann::json goals = nlohmann::json::array();
   auto finite_or_null = [](double v) {
@@ -140,6 +169,7 @@ nlohmann::json to_json(const MissionReport& r) {
                      {"message", g.message}});
   }
   return {{"ok", r.ok},
+          {"end", to_string(r.end)},
           {"goals", goals},
           {"sim_time_s", r.sim_time_s},
           {"wall_time_s", r.wall_time_s},
@@ -205,6 +235,7 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
       const ParamUpdate update = table.apply(params, step.values, &next);
       if (!update.ok) {
         report.message = "params step refused: " + update.message;
+        report.end = MissionEnd::Refused;
         failed = true;
         break;
       }
@@ -268,6 +299,9 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   int goals = 0;
   for (const auto& s : mission.steps) goals += s.kind == MissionStep::Kind::Goal ? 1 : 0;
   report.ok = !failed && report.collision.empty() && static_cast<int>(report.goals.size()) == goals;
+  if (!report.ok && report.end == MissionEnd::Completed) {
+    report.end = t >= mission.timeout ? MissionEnd::Timeout : MissionEnd::GoalFailed;
+  }
   if (report.message.empty()) {
     report.message = report.ok ? "all goals reached" : "mission failed";
   }

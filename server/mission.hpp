@@ -60,8 +60,22 @@ struct OfflineTrace {
   std::vector<std::vector<Pose2>> routes;  ///< every route the planner returned, in order
 };
 
+/// How a mission run ended (the first reason it stopped).
+enum class MissionEnd {
+  Completed,       ///< every step done (ok also needs every goal reached without violation)
+  GoalFailed,      ///< a goal failed, timed out, was cancelled or had clearance violations
+  Refused,         ///< the server (or the parameter table offline) refused a command
+  EmergencyStop,   ///< the emergency stop was engaged during the mission
+  ConnectionLost,  ///< live: the connection to the server failed or was lost
+  Timeout,         ///< the whole mission's timeout (or the roadmap wait) ran out
+};
+const char* to_string(MissionEnd end);
+/// The process exit code: 0 Completed, 3 ConnectionLost, 1 otherwise (2 is bad input).
+int exit_code(MissionEnd end);
+
 struct MissionReport {
   bool ok{false};
+  MissionEnd end{MissionEnd::Completed};
   std::vector<GoalReport> goals;
   double sim_time_s{0.0};
   double wall_time_s{0.0};

@@ -48,5 +48,18 @@ if(TARGET safenav)
   endforeach()
 endif()
 
+if(TARGET safenav AND TARGET safenav-mission)
+  # safenav-mission --server against a real safenav (simulation): a 3-goal mission with a wait
+  # and a parameter change completes; a killed server, an emergency stop and a refused goal
+  # each end the run non-zero with the reason.
+  add_test(NAME server.mission_live
+           COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v test_mission_live
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(server.mission_live PROPERTIES
+    LABELS "server;api"
+    TIMEOUT 300
+    ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_MISSION_BIN=$<TARGET_FILE:safenav-mission>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endif()
+
 include(${CMAKE_CURRENT_SOURCE_DIR}/safety.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/devices.cmake OPTIONAL)
