@@ -38,6 +38,17 @@ class RangeScanner {
   /// The newest complete scan, or nothing if none has arrived yet.
   virtual std::optional<LaserScan> latest_scan() const = 0;
 
+  /// Copies the newest scan into *out, reusing out->ranges' storage, so that a caller with a
+  /// buffer of the beam count's capacity never allocates (the control loop, every cycle);
+  /// false (and *out unchanged) if none has arrived yet. The default goes through
+  /// latest_scan(), which allocates: drivers override it.
+  virtual bool copy_latest_scan(LaserScan* out) const {
+    const std::optional<LaserScan> scan = latest_scan();
+    if (!scan) return false;
+    *out = *scan;
+    return true;
+  }
+
   virtual ScannerStatus status() const = 0;
 };
 

@@ -25,6 +25,7 @@ ControlLoop::ControlLoop(Navigator& navigator, hardware::MobileBase& base,
                                 " s is invalid: must be in (0, 1]");
   }
   outcome_ = outcome_storage_.get();
+  scan_.ranges.reserve(kMaxTelemetryBeams);
 }
 
 ControlLoop::~ControlLoop() { stop(); }
@@ -111,8 +112,9 @@ void ControlLoop::cycle(double t) {
   while (planner_.try_take_outcome(outcome_)) navigator_.on_plan_outcome(*outcome_, t);
 
   const hardware::BaseState base = base_.state();
-  const std::optional<hardware::LaserScan> scan = laser_.latest_scan();
-  const Twist2 command = navigator_.step(t, base, scan ? &*scan : nullptr, frame_.get());
+  // Copied into a buffer the loop owns: no allocation per cycle.
+  const bool have_scan = laser_.copy_latest_scan(&scan_);
+  const Twist2 command = navigator_.step(t, base, have_scan ? &scan_ : nullptr, frame_.get());
   base_.command(command);
   nav_state_.store(navigator_.state());
 

@@ -81,6 +81,7 @@ class ControlLoop {
 
   // Control thread only.
   std::unique_ptr<TelemetryFrame> frame_{std::make_unique<TelemetryFrame>()};
+  hardware::LaserScan scan_;  ///< the newest scan, copied into this buffer (reserved once)
   std::unique_ptr<ServerParams> params_copy_{std::make_unique<ServerParams>()};
   std::uint64_t params_seen_{0};
   std::uint64_t roadmap_seen_{0};

@@ -51,15 +51,19 @@ maps::LaserGeometry laser_geometry(const std::string& model) {
 }
 
 Pose2 most_open_pose(const maps::OccupancyMap& map) {
-  const maps::ClearanceMap clearance(map);
+  return most_open_pose(maps::ClearanceMap(map));
+}
+
+Pose2 most_open_pose(const maps::ClearanceMap& clearance) {
+  const maps::GridFrame& frame = clearance.frame();
   const auto& cells = clearance.cells();
   std::size_t best = 0;
   for (std::size_t i = 1; i < cells.size(); ++i) {
     if (cells[i] > cells[best]) best = i;
   }
-  const int col = static_cast<int>(best % static_cast<std::size_t>(map.width()));
-  const int row = static_cast<int>(best / static_cast<std::size_t>(map.width()));
-  const auto c = map.cell_center(col, row);
+  const int col = static_cast<int>(best % static_cast<std::size_t>(frame.width));
+  const int row = static_cast<int>(best / static_cast<std::size_t>(frame.width));
+  const auto c = frame.grid_to_world(col + 0.5, row + 0.5);
   return {c.x, c.y, 0.0};
 }
 

@@ -15,6 +15,10 @@ class SharedWorld;
 class RealTimeSimulation;
 }  // namespace safenav::hardware::sim
 
+namespace safenav::maps {
+class ClearanceMap;
+}  // namespace safenav::maps
+
 namespace safenav::server {
 
 struct Devices {
@@ -40,5 +44,7 @@ maps::LaserGeometry laser_geometry(const std::string& model);
 
 /// The most open point of a map (largest clearance), heading 0: a safe default start.
 Pose2 most_open_pose(const maps::OccupancyMap& map);
+/// The same from an existing clearance field of the map.
+Pose2 most_open_pose(const maps::ClearanceMap& clearance);
 
 }  // namespace safenav::server

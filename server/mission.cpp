@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -46,6 +48,13 @@ nlohmann::json yaml_to_json_numbers(const YAML::Node& node, const std::string& w
     out[name] = number(item.second, where + "." + name);
   }
   return out;
+}
+
+/// [s] CPU time of the calling thread: what a run costs, whatever else the machine is doing.
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 }  // namespace
@@ -173,7 +182,9 @@ nlohmann::json to_json(const MissionReport& r) {
           {"goals", goals},
           {"sim_time_s", r.sim_time_s},
           {"wall_time_s", r.wall_time_s},
+          {"cpu_time_s", r.cpu_time_s},
           {"speedup", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
+          {"speedup_cpu", r.cpu_time_s > 0 ? r.sim_time_s / r.cpu_time_s : 0.0},
           {"collision", r.collision},
           {"message", r.message}};
 }
@@ -181,6 +192,7 @@ nlohmann::json to_json(const MissionReport& r) {
 MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
                           const OfflineOptions& options) {
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_seconds();
   MissionReport report;
   ServerParams params = options.params;
   params.controller.control_period = options.period;
@@ -192,10 +204,13 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   sim.laser = laser_geometry(options.laser_model);
   sim.seed = options.seed;
   hardware::sim::SimulatedWorld world(map, sim);
-  world.set_pose(mission.initial_pose.value_or(most_open_pose(map)));
-  const maps::ClearanceMap clearance(map);
+  // One clearance field for the start pose, the true-clearance record and every roadmap.
+  const auto field = std::make_shared<const maps::ClearanceMap>(map);
+  const maps::ClearanceMap& clearance = *field;
+  world.set_pose(mission.initial_pose.value_or(most_open_pose(clearance)));
 
-  auto planner = std::make_unique<maps::RoadmapPlanner>(map, planner_config(params, options.seed));
+  auto planner = std::make_unique<maps::RoadmapPlanner>(
+      field, planner_config(params, options.seed, clearance));
   NavigatorConfig nav_config;
   nav_config.laser_mount = options.laser_mount;
   Navigator nav(params, nav_config);
@@ -240,7 +255,8 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
         break;
       }
       if (roadmap_affected(params, next)) {
-        planner = std::make_unique<maps::RoadmapPlanner>(map, planner_config(next, options.seed));
+        planner = std::make_unique<maps::RoadmapPlanner>(
+            field, planner_config(next, options.seed, clearance));
       }
       params = next;
       nav.set_params(params);
@@ -296,6 +312,7 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   report.sim_time_s = t;
   report.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  report.cpu_time_s = thread_cpu_seconds() - cpu0;
   int goals = 0;
   for (const auto& s : mission.steps) goals += s.kind == MissionStep::Kind::Goal ? 1 : 0;
   report.ok = !failed && report.collision.empty() && static_cast<int>(report.goals.size()) == goals;

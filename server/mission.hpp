@@ -79,7 +79,8 @@ struct MissionReport {
   std::vector<GoalReport> goals;
   double sim_time_s{0.0};
   double wall_time_s{0.0};
-  std::string collision;  ///< empty if none
+  double cpu_time_s{0.0};  ///< offline: CPU time of the run's thread [s] (load-independent)
+  std::string collision;   ///< empty if none
   std::string message;
   OfflineTrace trace;  ///< empty unless OfflineOptions::record_trace
 };

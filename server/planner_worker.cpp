@@ -2,12 +2,17 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
 #include "server/text.hpp"
 
 namespace safenav::server {
+namespace {
+/// The smallest roadmap built: below this a PRM with k = 10 neighbours is hardly a graph.
+constexpr int kMinMilestones = 100;
+}  // namespace
 
 maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed) {
   maps::PlannerConfig config;
@@ -20,6 +25,24 @@ maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed) {
   config.build_time_limit = params.planner.build_time_limit;
   config.query_time_limit = params.planner.plan_timeout;
   config.seed = seed;
+  return config;
+}
+
+double free_area(const maps::ClearanceMap& clearance, double required) {
+  std::size_t cells = 0;
+  for (const float c : clearance.cells()) cells += c >= required ? 1 : 0;
+  const double res = clearance.frame().resolution;
+  return static_cast<double>(cells) * res * res;
+}
+
+maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed,
+                                   const maps::ClearanceMap& clearance) {
+  maps::PlannerConfig config = planner_config(params, seed);
+  const double wanted = std::ceil(params.planner.milestone_density *
+                                  free_area(clearance, config.required_clearance()));
+  const int cap = std::max(params.planner.milestones, kMinMilestones);
+  config.milestones = static_cast<int>(
+      std::clamp(wanted, static_cast<double>(kMinMilestones), static_cast<double>(cap)));
   return config;
 }
 
@@ -128,11 +151,16 @@ void PlannerWorker::notice(EventLevel level, std::string message, bool map_chang
   if (wake_) wake_();
 }
 
-void PlannerWorker::rebuild(const std::shared_ptr<const maps::OccupancyMap>& map,
+bool PlannerWorker::rebuild(const std::shared_ptr<const maps::OccupancyMap>& map,
                             const ServerParams& params, std::stop_token stop) {
-  auto planner = std::make_unique<maps::RoadmapPlanner>(*map, planner_config(params, seed_), stop);
+  if (clearance_map_ != map) {
+    clearance_ = std::make_shared<const maps::ClearanceMap>(*map);
+    clearance_map_ = map;
+  }
+  auto planner = std::make_unique<maps::RoadmapPlanner>(
+      clearance_, planner_config(params, seed_, *clearance_), stop);
   const maps::BuildReport& report = planner->build_report();
-  if (report.status == maps::PlanStatus::Cancelled) return;  // a newer request replaces it
+  if (report.status == maps::PlanStatus::Cancelled) return false;  // a newer request replaces it
   planner_ = std::move(planner);
   roadmap_version_.fetch_add(1);
   notice(report.status == maps::PlanStatus::Exact ? EventLevel::Info : EventLevel::Warn,
@@ -141,6 +169,7 @@ void PlannerWorker::rebuild(const std::shared_ptr<const maps::OccupancyMap>& map
              format_number(planner_->config().required_clearance()) + " m, built in " +
              format_number(report.build_time_s) + " s" +
              (report.message.empty() ? "" : " (" + report.message + ")"));
+  return true;
 }
 
 void PlannerWorker::run(std::stop_token stop) {
@@ -155,12 +184,19 @@ void PlannerWorker::run(std::stop_token stop) {
       lock.unlock();
       try {
         auto map = std::make_shared<const maps::OccupancyMap>(maps::OccupancyMap::load(path));
-        rebuild(map, params, cancel);
+        const bool built = rebuild(map, params, cancel);
         lock.lock();
         map_ = map;
-        pending_rebuild_.reset();
+        // A build cancelled by a newer request (a parameter change) still needs a roadmap on
+        // this map: keep that request, or make one.
+        if (built) {
+          pending_rebuild_.reset();
+        } else if (!pending_rebuild_) {
+          pending_rebuild_ = params_;
+        }
         lock.unlock();
         map_version_.fetch_add(1);
+        if (map_hook_ && clearance_map_ == map) map_hook_(map, *clearance_);
         notice(EventLevel::Info, "map loaded: " + path.string(), true);
       } catch (const std::exception& e) {
         notice(EventLevel::Error,

@@ -25,8 +25,16 @@
 
 namespace safenav::server {
 
-/// The planner configuration for a parameter set.
+/// The planner configuration for a parameter set (milestones = the cap, params.planner.milestones).
 maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed);
+/// The planner configuration for a parameter set on a map: milestones = milestone_density times
+/// the free area [m^2] that keeps the route clearance, within [100, params.planner.milestones],
+/// so a small map gets a small roadmap instead of the cap (3000 would take 0.4 s on the 30 m
+/// default map for no better routes).
+maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed,
+                                   const maps::ClearanceMap& clearance);
+/// The free area [m^2] of `clearance` with at least `required` [m] clearance.
+double free_area(const maps::ClearanceMap& clearance, double required);
 
 /// Converts a planner result to the fixed-capacity outcome handed to the Navigator.
 void to_outcome(const maps::PlanResult& result, std::uint64_t id, PlanOutcome* out);
@@ -69,10 +77,16 @@ class PlannerWorker {
   std::vector<PlannerNotice> take_notices();
   /// Called (on the worker thread) after a notice is queued, to wake the network thread.
   void set_wake(std::function<void()> wake) { wake_ = std::move(wake); }
+  /// Called (on the worker thread, before start()) when a loaded map and its roadmap are in
+  /// use, with the map's clearance field: the simulator swaps its world here.
+  using MapHook = std::function<void(const std::shared_ptr<const maps::OccupancyMap>& map,
+                                     const maps::ClearanceMap& clearance)>;
+  void set_map_hook(MapHook hook) { map_hook_ = std::move(hook); }
 
  private:
   void run(std::stop_token stop);
-  void rebuild(const std::shared_ptr<const maps::OccupancyMap>& map, const ServerParams& params,
+  /// Builds a roadmap for `map`; false if cancelled by a newer request.
+  bool rebuild(const std::shared_ptr<const maps::OccupancyMap>& map, const ServerParams& params,
                std::stop_token stop);
   void notice(EventLevel level, std::string message, bool map_changed = false);
 
@@ -90,9 +104,13 @@ class PlannerWorker {
   ServerParams params_;                               // GUARDED_BY(mutex_)
 
   std::unique_ptr<maps::RoadmapPlanner> planner_;  // worker thread only
+  // Worker thread only: the clearance field of clearance_map_ (depends on the map only).
+  std::shared_ptr<const maps::ClearanceMap> clearance_;
+  std::shared_ptr<const maps::OccupancyMap> clearance_map_;
   std::atomic<std::uint64_t> roadmap_version_{0};
   std::atomic<std::uint64_t> map_version_{1};
   std::function<void()> wake_;
+  MapHook map_hook_;
   std::jthread thread_;
 };
 

@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "hardware/sim/simulated_devices.hpp"
+#include "maps/clearance_map.hpp"
 #include "maps/default_map.hpp"
 #include "server/control_loop.hpp"
 #include "server/devices.hpp"
@@ -56,6 +57,9 @@ struct Runtime::Impl {
   ServerParams params;  // lws thread's view of the published snapshot
   std::unique_ptr<ParamStore> store;
   std::shared_ptr<const maps::OccupancyMap> initial_map;
+  // Simulation: the map the simulated world reads (set on the planner thread by load_map; the
+  // world only references it, so it is declared before `devices` to outlive it).
+  std::shared_ptr<const maps::OccupancyMap> world_map;
   std::unique_ptr<Devices> devices;
   std::unique_ptr<Navigator> navigator;
   std::unique_ptr<PlannerWorker> planner;
@@ -135,6 +139,22 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
   im.planner = std::make_unique<PlannerWorker>(im.initial_map, im.params, im.config.seed);
   im.loop = std::make_unique<ControlLoop>(*im.navigator, *im.devices->base, *im.devices->laser,
                                           *im.planner, *im.store, 1.0 / im.config.rate_hz);
+  if (im.devices->world) {
+    // load_map in simulation moves the robot into the new world: the simulated laser and the
+    // collision check see the new map, the robot stands at its most open point, at rest, and
+    // navigation is cancelled (a goal in the old map's coordinates means nothing here).
+    im.planner->set_map_hook([&im](const std::shared_ptr<const maps::OccupancyMap>& map,
+                                   const maps::ClearanceMap& clearance) {
+      const Pose2 start = most_open_pose(clearance);
+      im.devices->world->with([&](hardware::sim::SimulatedWorld& w) { w.set_map(*map, start); });
+      im.world_map = map;  // after the swap: the world no longer reads the previous map
+      NavCommand cancel;
+      cancel.op = NavOp::Cancel;
+      for (int i = 0; i < 50 && !im.loop->submit(cancel); ++i) std::this_thread::yield();
+      spdlog::info("simulated world now on {}, robot at ({:.2f}, {:.2f}, {:.2f}), stopped",
+                   map->source().string(), start.x, start.y, start.yaw);
+    });
+  }
   spdlog::info("map {} ({}x{} cells at {} m), robot at ({:.2f}, {:.2f}, {:.2f})",
                im.config.map_yaml.string(), im.initial_map->width(), im.initial_map->height(),
                im.initial_map->resolution(), start.x, start.y, start.yaw);

@@ -6,11 +6,14 @@
 namespace safenav::server {
 
 std::span<const PlannerParamField> planner_param_fields() {
-  static const std::array<PlannerParamField, 4> kFields{{
+  static const std::array<PlannerParamField, 5> kFields{{
       {"route_margin", &PlannerParams::route_margin, nullptr, 0.0, 1.0, "m",
        "extra clearance routes keep beyond robot_radius + z_safe (roadmap rebuilt on change)"},
       {"milestones", nullptr, &PlannerParams::milestones, 100, 50000, "",
-       "PRM roadmap milestones (roadmap rebuilt on change)"},
+       "largest PRM roadmap (roadmap rebuilt on change)"},
+      {"milestone_density", &PlannerParams::milestone_density, nullptr, 0.1, 1000.0, "1/m^2",
+       "PRM milestones per m^2 of the free space that keeps the route clearance, up to "
+       "milestones (roadmap rebuilt on change)"},
       {"build_time_limit", &PlannerParams::build_time_limit, nullptr, 0.1, 60.0, "s",
        "time budget of one roadmap construction"},
       {"plan_timeout", &PlannerParams::plan_timeout, nullptr, 0.01, 30.0, "s",
@@ -55,7 +58,8 @@ bool roadmap_affected(const ServerParams& a, const ServerParams& b) {
   return a.controller.z_safe != b.controller.z_safe ||
          a.controller.robot_radius != b.controller.robot_radius ||
          a.planner.route_margin != b.planner.route_margin ||
-         a.planner.milestones != b.planner.milestones;
+         a.planner.milestones != b.planner.milestones ||
+         a.planner.milestone_density != b.planner.milestone_density;
 }
 
 }  // namespace safenav::server

@@ -13,8 +13,10 @@ namespace safenav::server {
 /// Route planner settings that are not controller settings. The planner's clearance is the
 /// controller's robot_radius + z_safe + this margin.
 struct PlannerParams {
-  double route_margin{0.05};     ///< [m] extra clearance routes keep beyond robot_radius + z_safe
-  int milestones{3000};          ///< [-] PRM roadmap size
+  double route_margin{0.05};  ///< [m] extra clearance routes keep beyond robot_radius + z_safe
+  int milestones{3000};       ///< [-] PRM roadmap size cap (the size is set by the density)
+  double milestone_density{
+      4.0};                      ///< [1/m^2] milestones per m^2 of free space keeping the clearance
   double build_time_limit{5.0};  ///< [s] roadmap construction budget
   double plan_timeout{2.0};      ///< [s] one route query budget
 };

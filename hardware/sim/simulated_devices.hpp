@@ -50,6 +50,8 @@ class SharedWorld {
   BaseState base_state() const;
   /// The world's newest published scan with the stamp offset applied.
   std::optional<LaserScan> latest_scan() const;
+  /// The same copied into *out (no allocation once out->ranges has the capacity).
+  bool copy_latest_scan(LaserScan* out) const;
 
  private:
   mutable std::mutex mutex_;
@@ -74,6 +76,7 @@ class SimulatedLaser final : public RangeScanner {
  public:
   explicit SimulatedLaser(std::shared_ptr<SharedWorld> world);
   std::optional<LaserScan> latest_scan() const override;
+  bool copy_latest_scan(LaserScan* out) const override;
   ScannerStatus status() const override;
 
  private:

@@ -26,11 +26,11 @@ Pose2 compose(const Pose2& a, const Pose2& b) {
 }  // namespace
 
 SimulatedWorld::SimulatedWorld(const maps::OccupancyMap& map, SimulationConfig config)
-    : map_(map),
+    : map_(&map),
       config_((config.validate(), std::move(config))),
       model_(config_.limits),
       laser_(
-          map_, config_.laser, config_.laser_noise, config_.seed,
+          map, config_.laser, config_.laser_noise, config_.seed,
           config_.unknown_cells_block ? maps::UnknownPolicy::Blocking : maps::UnknownPolicy::Free),
       odom_rng_(config_.seed ^ 0x9e3779b97f4a7c15ULL) {
   for (const auto& p : config_.people) {
@@ -66,6 +66,18 @@ void SimulatedWorld::set_pose(const Pose2& pose) {
   command_ = {};
   collision_.reset();
   check_collision();
+}
+
+void SimulatedWorld::set_map(const maps::OccupancyMap& map, const Pose2& pose) {
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw)) {
+    throw std::invalid_argument("set_map: pose must be finite");
+  }
+  // Same geometry, noise and seed: only the world the rays and the footprint meet changes.
+  laser_ = maps::LaserSimulator(
+      map, config_.laser, config_.laser_noise, config_.seed,
+      config_.unknown_cells_block ? maps::UnknownPolicy::Blocking : maps::UnknownPolicy::Free);
+  map_ = &map;
+  set_pose(pose);
 }
 
 void SimulatedWorld::clear_collision() { collision_.reset(); }
@@ -171,7 +183,7 @@ void SimulatedWorld::move_people(double dt) {
 
 bool SimulatedWorld::disc_blocked(double x, double y, double radius, int* col, int* row) const {
   // Work in grid coordinates [cells]: the map origin may be rotated, distances are preserved.
-  const maps::GridFrame& f = map_.frame();
+  const maps::GridFrame& f = map_->frame();
   const maps::Point2 g = f.world_to_grid(x, y);
   const double r = radius / f.resolution;
   const int c0 = static_cast<int>(std::floor(g.x - r)), c1 = static_cast<int>(std::floor(g.x + r));
@@ -184,7 +196,7 @@ bool SimulatedWorld::disc_blocked(double x, double y, double radius, int* col, i
       if (std::hypot(nx - g.x, ny - g.y) > r) continue;
       bool blocked = true;  // outside the map counts as a wall
       if (f.contains(c, rr)) {
-        const maps::CellState s = map_.at(c, rr);
+        const maps::CellState s = map_->at(c, rr);
         blocked = s == maps::CellState::Occupied ||
                   (s == maps::CellState::Unknown && config_.unknown_cells_block);
       }
@@ -202,10 +214,10 @@ void SimulatedWorld::check_collision() {
   const Pose2& pose = model_.pose();
   int col = 0, row = 0;
   if (disc_blocked(pose.x, pose.y, config_.robot_radius, &col, &row)) {
-    const maps::Point2 c = map_.cell_center(col, row);
+    const maps::Point2 c = map_->cell_center(col, row);
     collision_ =
         Collision{time_, pose,
-                  std::string(map_.contains(col, row) ? "blocking cell at " : "map edge at ") +
+                  std::string(map_->contains(col, row) ? "blocking cell at " : "map edge at ") +
                       format_point(c.x, c.y)};
   } else {
     for (std::size_t i = 0; i < people_.size(); ++i) {

@@ -37,6 +37,10 @@ class SimulatedWorld {
   void set_command(const Twist2& cmd);
   /// Places the robot (map frame), at rest; resets odometry to the same pose; clears collisions.
   void set_pose(const Pose2& pose);
+  /// Replaces the static world by `map` (which must outlive the world; the old one may go once
+  /// this returns) and places the robot at `pose` as set_pose() does: the laser and the
+  /// collision check see the new map from now on. People keep their positions.
+  void set_map(const maps::OccupancyMap& map, const Pose2& pose);
   void clear_collision();
 
   double time() const { return time_; }  ///< [s] since construction
@@ -55,7 +59,7 @@ class SimulatedWorld {
   /// Casts a scan now into `out` (resized once to the beam count; stamp = time()).
   void scan_now(LaserScan& out);
   const SimulationConfig& config() const { return config_; }
-  const maps::OccupancyMap& map() const { return map_; }
+  const maps::OccupancyMap& map() const { return *map_; }
 
  private:
   void step(double dt);
@@ -64,7 +68,7 @@ class SimulatedWorld {
   void check_collision();
   bool disc_blocked(double x, double y, double radius, int* col, int* row) const;
 
-  const maps::OccupancyMap& map_;
+  const maps::OccupancyMap* map_;  // never null
   SimulationConfig config_;
   controller::UnicycleModel model_;
   maps::LaserSimulator laser_;

@@ -12,6 +12,10 @@ if(TARGET safenav_server)
   add_executable(server_navigator_test navigator_test.cpp)
   target_link_libraries(server_navigator_test PRIVATE safenav_server GTest::gmock_main)
   gtest_discover_tests(server_navigator_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
+  # Own executable: it replaces the global operator new (per-thread allocation counter).
+  add_executable(server_control_loop_no_alloc_test control_loop_no_alloc_test.cpp)
+  target_link_libraries(server_control_loop_no_alloc_test PRIVATE safenav_server GTest::gtest_main)
+  gtest_discover_tests(server_control_loop_no_alloc_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
 endif()
 
 if(TARGET safenav-mission)
@@ -49,16 +53,19 @@ if(TARGET safenav)
 endif()
 
 if(TARGET safenav AND TARGET safenav-mission)
-  # safenav-mission --server against a real safenav (simulation): a 3-goal mission with a wait
-  # and a parameter change completes; a killed server, an emergency stop and a refused goal
-  # each end the run non-zero with the reason.
-  add_test(NAME server.mission_live
-           COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v test_mission_live
-           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(server.mission_live PROPERTIES
-    LABELS "server;api"
-    TIMEOUT 300
-    ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_MISSION_BIN=$<TARGET_FILE:safenav-mission>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  # mission_live: safenav-mission --server against a real safenav (simulation): a 3-goal
+  # mission with a wait and a parameter change completes; a killed server, an emergency stop and
+  # a refused goal each end the run non-zero with the reason.
+  # sim_load_map: load_map swaps the simulated world (laser, collisions), robot stopped.
+  foreach(suite mission_live sim_load_map)
+    add_test(NAME server.${suite}
+             COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v test_${suite}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+    set_tests_properties(server.${suite} PROPERTIES
+      LABELS "server;api"
+      TIMEOUT 300
+      ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_MISSION_BIN=$<TARGET_FILE:safenav-mission>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  endforeach()
 endif()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/safety.cmake OPTIONAL)

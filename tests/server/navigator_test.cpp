@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "maps/clearance_map.hpp"
 #include "maps/occupancy_map.hpp"
 #include "maps/roadmap_planner.hpp"
 #include "server/devices.hpp"
@@ -237,6 +238,45 @@ TEST(Compose, InverseIsTheIdentity) {
     EXPECT_NEAR(id.y, 0.0, 1e-9);
     EXPECT_NEAR(std::sin(id.yaw), 0.0, 1e-9);
   }
+}
+
+// --- roadmap size from the free area ---
+
+// A 10 m x 5 m room (200 x 100 cells of 5 cm, one-cell walls all round). By the ClearanceMap
+// contract a cell k cells in from the nearest wall (k = min(col, row, W-1-col, H-1-row)) has
+// clearance k * res - res / 2, so the cells keeping clearance c are those with k >= k0 =
+// ceil((c + res / 2) / res): (W - 2 k0) x (H - 2 k0) of them.
+TEST(PlannerConfig, MilestonesFollowTheFreeAreaWithinTheBounds) {
+  const int w = 200, h = 100;
+  const double res = 0.05;
+  std::vector<maps::CellState> cells(static_cast<std::size_t>(w * h), maps::CellState::Free);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      if (r == 0 || c == 0 || r == h - 1 || c == w - 1)
+        cells[static_cast<std::size_t>(r * w + c)] = maps::CellState::Occupied;
+    }
+  }
+  const auto map = maps::OccupancyMap::from_cells(cells, w, h, res);
+  const maps::ClearanceMap clearance(map);
+  ServerParams params;  // robot 0.40 + z_safe 0.30 + safety 0.02 + route 0.05 = 0.77 m
+  const double required = planner_config(params, 1).required_clearance();
+  ASSERT_NEAR(required, 0.77, 1e-12);
+  const int k0 = static_cast<int>(std::ceil((required + res / 2) / res));  // 16
+  const double area = (w - 2 * k0) * (h - 2 * k0) * res * res;             // 28.56 m^2
+  EXPECT_NEAR(free_area(clearance, required), area, 1e-9);
+
+  params.planner.milestone_density = 4.0;
+  EXPECT_EQ(planner_config(params, 1, clearance).milestones,
+            static_cast<int>(std::ceil(4.0 * area)));  // 115
+  params.planner.milestone_density = 1000.0;           // 28560 wanted: capped at `milestones`
+  EXPECT_EQ(planner_config(params, 1, clearance).milestones, params.planner.milestones);
+  params.planner.milestone_density = 0.1;  // 3 wanted: at least 100
+  EXPECT_EQ(planner_config(params, 1, clearance).milestones, 100);
+  // A larger clearance leaves less free area, hence fewer milestones.
+  params.planner.milestone_density = 10.0;
+  const int before = planner_config(params, 1, clearance).milestones;
+  params.controller.z_safe = 0.6;
+  EXPECT_LT(planner_config(params, 1, clearance).milestones, before);
 }
 
 // --- closed loop on a real map (aws_bookstore, MIT-0) ---
