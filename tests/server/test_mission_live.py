@@ -5,9 +5,11 @@ refused goal each end the run with a clear message and a non-zero exit status.
 The report is checked against independent evidence: the server's own state over HTTP (final
 pose, parameters), and geometry (a path is at least as long as the straight line it joins).
 """
+import hashlib
 import json
 import math
 import os
+import secrets
 import signal
 import subprocess
 import tempfile
@@ -173,6 +175,64 @@ class LiveMission(unittest.TestCase):
             capture_output=True, text=True, timeout=60)
         self.assertEqual(proc.returncode, 3, proc.stderr)
         self.assertIn("cannot connect to ws://127.0.0.1:%d/ws" % port, proc.stderr)
+
+
+class LiveMissionWithTokens(unittest.TestCase):
+    """A server started with --tokens (docs/security.md): the client authenticates first."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        cls.tokens = {"alice": secrets.token_hex(16), "wall": secrets.token_hex(16)}
+        lines = ["tokens:"]
+        for name, roles in (("alice", "[operator, tuner]"), ("wall", "[viewer]")):
+            digest = hashlib.sha256(cls.tokens[name].encode()).hexdigest()
+            lines.append("  - {name: %s, roles: %s, token_sha256: %s}" % (name, roles, digest))
+        path = os.path.join(cls.dir.name, "tokens.yaml")
+        with open(path, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        cls.server = Server("--tokens", path)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+        cls.dir.cleanup()
+
+    def run_mission(self, env_token=None, *args):
+        _, _, s = self.server.http("GET", "/api/v1/state",
+                                   headers={"Authorization": "Bearer " + self.tokens["alice"]})
+        mission = os.path.join(self.dir.name, "m.yaml")
+        with open(mission, "w") as f:
+            f.write("goals: [{x: %r, y: %r, yaw: 0}]\n" % (s["pose"]["x"] + 0.8, s["pose"]["y"]))
+        report = os.path.join(self.dir.name, "r.json")
+        env = dict(os.environ)
+        env.pop("SAFENAV_TOKEN", None)
+        if env_token:
+            env["SAFENAV_TOKEN"] = env_token
+        p = subprocess.run([mission_bin(), "--server", self.server.base, "--report", report,
+                            mission, *args], capture_output=True, text=True, timeout=120,
+                           env=env)
+        with open(report) as f:
+            return p.returncode, json.load(f), p.stderr
+
+    def test_without_a_token_the_mission_is_refused(self):
+        code, r, err = self.run_mission()
+        self.assertEqual(code, 1, err)
+        self.assertEqual(r["end"], "refused")
+        self.assertIn("requires authentication", r["message"])
+
+    def test_a_viewer_token_may_not_drive(self):
+        code, r, err = self.run_mission(None, "--token", self.tokens["wall"])
+        self.assertEqual(code, 1, err)
+        self.assertEqual(r["end"], "refused")
+        self.assertIn("not_allowed", r["message"])
+
+    def test_an_operator_token_from_the_environment_completes_the_mission(self):
+        code, r, err = self.run_mission(self.tokens["alice"])
+        self.assertEqual(code, 0, err)
+        self.assertTrue(r["ok"])
+        self.assertEqual(r["goals"][0]["result"], "reached")
+        self.assertNotIn(self.tokens["alice"], json.dumps(r))
 
 
 if __name__ == "__main__":
