@@ -364,7 +364,8 @@ void LiveRun::run_goal(const MissionStep& step, double mission_deadline) {
   } else {
     end(MissionEnd::GoalFailed, "goal failed: " + why);
   }
-  finish(track_.terminal == "failed" ? "failed" : "cancelled", estop_ ? report_.message : why);
+  finish(track_.terminal == "failed" || estop_ ? "failed" : "cancelled",
+         estop_ ? report_.message : why);
 }
 
 MissionReport LiveRun::run(const Mission& mission) {

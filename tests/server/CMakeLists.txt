@@ -9,7 +9,7 @@ target_link_libraries(server_protocol_test PRIVATE safenav_server_protocol GTest
 gtest_discover_tests(server_protocol_test PROPERTIES LABELS "server;unit")
 
 if(TARGET safenav_server)
-  add_executable(server_navigator_test navigator_test.cpp)
+  add_executable(server_navigator_test navigator_test.cpp mission_live_test.cpp)
   target_link_libraries(server_navigator_test PRIVATE safenav_server GTest::gmock_main)
   gtest_discover_tests(server_navigator_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
   # Own executable: it replaces the global operator new (per-thread allocation counter).
