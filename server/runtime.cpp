@@ -137,12 +137,11 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
     im.navigator->handle(init, 0.0);
   }
   im.planner = std::make_unique<PlannerWorker>(im.initial_map, im.params, im.config.seed);
-  im.loop = std::make_unique<ControlLoop>(*im.navigator, *im.devices->base, *im.devices->laser,
-                                          *im.planner, *im.store, 1.0 / im.config.rate_hz);
   if (im.devices->world) {
     // load_map in simulation moves the robot into the new world: the simulated laser and the
     // collision check see the new map, the robot stands at its most open point, at rest, and
-    // navigation is cancelled (a goal in the old map's coordinates means nothing here).
+    // navigation is cancelled (a goal in the old map's coordinates means nothing here). Runs on
+    // the planner thread, which start() starts once im.loop exists.
     im.planner->set_map_hook([&im](const std::shared_ptr<const maps::OccupancyMap>& map,
                                    const maps::ClearanceMap& clearance) {
       const Pose2 start = most_open_pose(clearance);
@@ -155,6 +154,8 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
                    map->source().string(), start.x, start.y, start.yaw);
     });
   }
+  im.loop = std::make_unique<ControlLoop>(*im.navigator, *im.devices->base, *im.devices->laser,
+                                          *im.planner, *im.store, 1.0 / im.config.rate_hz);
   spdlog::info("map {} ({}x{} cells at {} m), robot at ({:.2f}, {:.2f}, {:.2f})",
                im.config.map_yaml.string(), im.initial_map->width(), im.initial_map->height(),
                im.initial_map->resolution(), start.x, start.y, start.yaw);
