@@ -198,9 +198,19 @@ class LiveMissionWithTokens(unittest.TestCase):
         cls.server.stop()
         cls.dir.cleanup()
 
+    def state(self):
+        """The newest state over HTTP (with alice's token), once the server has one."""
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            status, _, s = self.server.http(
+                "GET", "/api/v1/state", headers={"Authorization": "Bearer " + self.tokens["alice"]})
+            if status == 200:
+                return s
+            time.sleep(0.1)
+        self.fail("no state from the server within 60 s (last status %d)" % status)
+
     def run_mission(self, env_token=None, *args):
-        _, _, s = self.server.http("GET", "/api/v1/state",
-                                   headers={"Authorization": "Bearer " + self.tokens["alice"]})
+        s = self.state()
         mission = os.path.join(self.dir.name, "m.yaml")
         with open(mission, "w") as f:
             f.write("goals: [{x: %r, y: %r, yaw: 0}]\n" % (s["pose"]["x"] + 0.8, s["pose"]["y"]))
