@@ -66,8 +66,8 @@ class GridMotionValidator final : public ob::MotionValidator {
   bool lazy_;
 };
 
-/// Two samples in three are uniform over the valid cells (rejection sampling in their bounding
-/// box, then a uniform point inside the chosen cell: every point of a valid cell is valid). The
+/// Two samples in three are uniform over the valid cells (a uniformly drawn valid cell, no
+/// rejection, then a uniform point inside it: every point of a valid cell is valid). The
 /// third is a bridge-test sample (Hsu et al. 2003): two blocked points whose midpoint is valid
 /// straddle a narrow passage, such as a door barely wider than the robot, which uniform samples
 /// rarely hit. Deterministic for a given seed.
@@ -80,13 +80,15 @@ class FreeCellSampler final : public ob::ValidStateSampler {
   bool sample(ob::State* state) override {
     if (space_.valid_cells() == 0) return false;
     if (++count_ % 3 == 0 && sample_bridge(state)) return true;
-    std::uniform_real_distribution<double> gx(space_.col0(), space_.col1());
-    std::uniform_real_distribution<double> gy(space_.row0(), space_.row1());
-    for (unsigned k = 0; k < attempts_ * 100u; ++k) {
-      const double x = gx(rng_);
-      const double y = gy(rng_);
-      if (space_.valid_cell(static_cast<int>(x), static_cast<int>(y))) {
-        set(state, space_.frame().grid_to_world(x, y));
+    std::uniform_int_distribution<std::uint64_t> cell(0, space_.valid_cells() - 1);
+    std::uniform_real_distribution<double> inside(0.0, 1.0);
+    for (unsigned k = 0; k < attempts_; ++k) {
+      int col = 0, row = 0;
+      space_.nth_valid_cell(cell(rng_), &col, &row);
+      const Point2 p = space_.frame().grid_to_world(col + inside(rng_), row + inside(rng_));
+      // Rounding in the grid-to-map transform can move a point on a cell's edge next door.
+      if (space_.valid_point(p.x, p.y)) {
+        set(state, p);
         return true;
       }
     }
