@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <random>
@@ -110,12 +111,15 @@ BENCHMARK(BM_ClearanceSynthetic4000)->Unit(benchmark::kMillisecond);
 void BM_RoadmapBuildSynthetic4000(benchmark::State& state) {
   const auto algorithm = static_cast<PlannerAlgorithm>(state.range(0));
   const auto clearance = synthetic_clearance();
-  std::size_t edges = 0;
+  BuildReport report;
   for (auto _ : state) {
     const RoadmapPlanner planner(clearance, segway_config(algorithm));
-    edges = planner.build_report().edges;
+    report = planner.build_report();
   }
-  state.counters["edges"] = static_cast<double>(edges);
+  state.counters["milestones"] = static_cast<double>(report.milestones);
+  state.counters["edges"] = static_cast<double>(report.edges);
+  state.counters["repair_edges"] = static_cast<double>(report.repair_edges);
+  state.counters["split_regions"] = static_cast<double>(report.split_regions);
 }
 BENCHMARK(BM_RoadmapBuildSynthetic4000)
     ->Arg(static_cast<int>(PlannerAlgorithm::PRM))
@@ -123,6 +127,13 @@ BENCHMARK(BM_RoadmapBuildSynthetic4000)
     ->Arg(static_cast<int>(PlannerAlgorithm::LazyPRM))
     ->ArgName("algorithm")
     ->Unit(benchmark::kMillisecond);
+
+/// CPU time of the calling thread [us] (immune to preemption by other processes).
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
 
 /// Query latency over 1000 seeded random valid pairs: median and p99 as counters [us].
 void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const GridFrame& frame) {
@@ -136,21 +147,28 @@ void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const
       pairs.push_back({{a.x, a.y, 0.0}, {b.x, b.y, 0.0}});
     }
   }
-  std::vector<double> us;
+  std::vector<double> us, cpu_us;
   std::size_t k = 0, fallbacks = 0, exact = 0, unreachable = 0;
   for (auto _ : state) {
     const auto& [s, g] = pairs[k++ % pairs.size()];
+    const double c0 = thread_cpu_us();
     const auto t0 = std::chrono::steady_clock::now();
     const PlanResult r = planner.plan(s, g);
     us.push_back(
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    cpu_us.push_back(thread_cpu_us() - c0);
     fallbacks += r.used_grid_fallback;
     exact += r.status == PlanStatus::Exact;
     unreachable += r.status == PlanStatus::Unreachable;
   }
   std::sort(us.begin(), us.end());
+  std::sort(cpu_us.begin(), cpu_us.end());
+  const std::size_t p99 = std::min(us.size() - 1, us.size() * 99 / 100);
   state.counters["median_us"] = us[us.size() / 2];
-  state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+  state.counters["p99_us"] = us[p99];
+  state.counters["max_us"] = us.back();
+  state.counters["cpu_median_us"] = cpu_us[cpu_us.size() / 2];
+  state.counters["cpu_p99_us"] = cpu_us[p99];
   state.counters["exact_pct"] = 100.0 * static_cast<double>(exact) / static_cast<double>(us.size());
   state.counters["unreachable_pct"] =
       100.0 * static_cast<double>(unreachable) / static_cast<double>(us.size());

@@ -15,6 +15,7 @@ add_library(safenav_maps STATIC
   grid_route.cpp
   ompl_adapters.cpp
   roadmap_planner.cpp
+  roadmap_repair.cpp
   roadmap_query.cpp)
 target_link_libraries(safenav_maps
   PUBLIC safenav_controller

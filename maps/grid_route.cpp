@@ -6,13 +6,67 @@
 #include <limits>
 #include <numbers>
 #include <queue>
-#include <unordered_map>
 
 namespace safenav::maps {
+namespace {
 
-GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal,
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+struct Node {
+  float cost{std::numeric_limits<float>::infinity()};
+  std::uint32_t parent{kNone};
+};
+
+/// Cell index -> Node, open addressing with linear probing (several times faster than
+/// std::unordered_map here: one flat array, no allocation per node). Grows at 50 % load.
+class FlatCellMap {
+ public:
+  FlatCellMap() { slots_.resize(std::size_t{1} << bits_); }
+  Node& at(std::uint32_t key) {
+    std::size_t i = hash(key);
+    for (;; i = (i + 1) & (slots_.size() - 1)) {
+      Slot& s = slots_[i];
+      if (s.key == key) return s.node;
+      if (s.key == kNone) {
+        if (2 * (used_ + 1) > slots_.size()) {
+          grow();
+          return at(key);
+        }
+        ++used_;
+        s.key = key;
+        return s.node;
+      }
+    }
+  }
+
+ private:
+  struct Slot {
+    std::uint32_t key{kNone};
+    Node node;
+  };
+  std::size_t hash(std::uint32_t key) const {
+    return static_cast<std::size_t>((std::uint64_t{key} * 0x9e3779b97f4a7c15ULL) >> (64 - bits_));
+  }
+  void grow() {
+    std::vector<Slot> old(slots_.size() * 2);
+    old.swap(slots_);
+    ++bits_;
+    used_ = 0;
+    for (const Slot& s : old) {
+      if (s.key != kNone) at(s.key) = s.node;
+    }
+  }
+  int bits_{14};
+  std::vector<Slot> slots_;
+  std::size_t used_{0};
+};
+
+}  // namespace
+
+GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal, std::size_t max_cells,
                            std::chrono::steady_clock::time_point deadline,
-                           const std::stop_token& stop, std::vector<Point2>* route) {
+                           const std::stop_token& stop, std::vector<Point2>* route,
+                           std::size_t* expanded) {
   const GridFrame& f = space.frame();
   int sc = 0, sr = 0, gc = 0, gr = 0;
   if (!f.world_to_cell(start.x, start.y, &sc, &sr) || !f.world_to_cell(goal.x, goal.y, &gc, &gr)) {
@@ -26,15 +80,9 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal,
     return static_cast<std::size_t>(r - r0) * static_cast<std::size_t>(w) +
            static_cast<std::size_t>(c - c0);
   };
-  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
   // Sparse bookkeeping: a search usually touches a small part of a big map, and allocating and
   // clearing per-cell arrays of a 4000 x 4000 map would alone cost tens of milliseconds.
-  struct Node {
-    float cost{std::numeric_limits<float>::infinity()};
-    std::uint32_t parent{std::numeric_limits<std::uint32_t>::max()};
-  };
-  std::unordered_map<std::uint32_t, Node> nodes;
-  nodes.reserve(1u << 14);
+  FlatCellMap nodes;
   const auto heuristic = [&](int c, int r) {  // octile distance [cells]
     const int dx = std::abs(c - gc), dy = std::abs(r - gr);
     return static_cast<float>(std::max(dx, dy) + (std::numbers::sqrt2 - 1.0) * std::min(dx, dy));
@@ -43,22 +91,30 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal,
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const auto s = static_cast<std::uint32_t>(idx(sc, sr));
   const auto g = static_cast<std::uint32_t>(idx(gc, gr));
-  nodes[s].cost = 0.0f;
+  nodes.at(s).cost = 0.0f;
   open.emplace(heuristic(sc, sr), s);
   std::size_t pops = 0;
   bool reached = false;
+  struct Report {  // the expansion count on every way out
+    std::size_t* out;
+    const std::size_t& pops;
+    ~Report() {
+      if (out) *out = pops;
+    }
+  } report{expanded, pops};
   while (!open.empty()) {
     const auto [f_value, v] = open.top();
     open.pop();
     const int c = c0 + static_cast<int>(v % static_cast<std::uint32_t>(w));
     const int r = r0 + static_cast<int>(v / static_cast<std::uint32_t>(w));
-    const float cost_v = nodes[v].cost;
+    const float cost_v = nodes.at(v).cost;
     if (f_value > cost_v + heuristic(c, r) + 1e-3f) continue;  // stale entry
     if (v == g) {
       reached = true;
       break;
     }
-    if (++pops % 4096 == 0) {
+    if (++pops > max_cells) return GridRouteStatus::OutOfBudget;
+    if (pops % 4096 == 0) {
       if (stop.stop_requested()) return GridRouteStatus::Cancelled;
       if (std::chrono::steady_clock::now() > deadline) return GridRouteStatus::Timeout;
     }
@@ -73,7 +129,7 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal,
         }
         const auto n = static_cast<std::uint32_t>(idx(nc, nr));
         const float step = (dc != 0 && dr != 0) ? std::numbers::sqrt2_v<float> : 1.0f;
-        Node& next = nodes[n];
+        Node& next = nodes.at(n);
         if (cost_v + step < next.cost) {
           next.cost = cost_v + step;
           next.parent = v;
@@ -84,7 +140,7 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal,
   }
   if (!reached) return GridRouteStatus::NoRoute;
   std::vector<Point2> cells;
-  for (std::uint32_t v = g; v != kNone; v = nodes[v].parent) {
+  for (std::uint32_t v = g; v != kNone; v = nodes.at(v).parent) {
     const int c = c0 + static_cast<int>(v % static_cast<std::uint32_t>(w));
     const int r = r0 + static_cast<int>(v / static_cast<std::uint32_t>(w));
     cells.push_back(f.grid_to_world(c + 0.5, r + 0.5));

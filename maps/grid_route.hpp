@@ -11,13 +11,16 @@
 
 namespace safenav::maps {
 
-enum class GridRouteStatus { Found, NoRoute, Timeout, Cancelled };
+enum class GridRouteStatus { Found, NoRoute, OutOfBudget, Timeout, Cancelled };
 
 /// Cell-centre route from the cell of `start` to the cell of `goal`, both valid points, with
-/// `start` and `goal` as first and last points. Every segment is valid in `space`.
-GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal,
+/// `start` and `goal` as first and last points. Every segment is valid in `space`. Gives up with
+/// OutOfBudget after expanding `max_cells` cells (a work bound: the outcome does not depend on
+/// the machine's load); `deadline` is only a safety net for a starved machine.
+GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal, std::size_t max_cells,
                            std::chrono::steady_clock::time_point deadline,
-                           const std::stop_token& stop, std::vector<Point2>* route);
+                           const std::stop_token& stop, std::vector<Point2>* route,
+                           std::size_t* expanded = nullptr);
 
 /// Greedy shortcut: from each kept point, jump to the farthest later point still visible.
 std::vector<Point2> shortcut_greedy(const FreeSpace& space, const std::vector<Point2>& route);

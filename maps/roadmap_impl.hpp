@@ -68,6 +68,21 @@ struct RoadmapPlanner::Impl {
                               std::vector<Point2>* route) const;
 };
 
+/// What connect_roadmap_pieces() did.
+struct RepairResult {
+  std::size_t edges_added{0};
+  std::size_t grid_links{0};     ///< pieces joined by a grid route (its points become milestones)
+  std::size_t split_regions{0};  ///< free regions whose milestones are still in several pieces
+};
+
+/// Joins pieces of the roadmap (`edges`, pairs a < b) that lie in one free region: straight
+/// valid edges to nearby milestones, then bounded grid searches whose shortened routes are
+/// appended to `vertices` (edges appended to `edges`; nothing if !add_edges, e.g. LazyPRM whose
+/// edges are not checked yet). `index` covers the original vertices. Deterministic.
+RepairResult connect_roadmap_pieces(const FreeSpace& space, std::vector<Point2>* vertices,
+                                    const MilestoneIndex& index, bool add_edges,
+                                    std::vector<std::pair<std::uint32_t, std::uint32_t>>* edges);
+
 /// OMPL SpaceInformation over (x, y) [m] for `space`; `lazy_edges` makes every motion valid
 /// (LazyPRM builds its roadmap without edge checks).
 ompl::base::SpaceInformationPtr make_space_information(const FreeSpace& space, bool lazy_edges,

@@ -59,6 +59,8 @@ void PlannerConfig::validate() const {
         build_time_limit, " s", "must be finite and > 0");
   check(std::isfinite(query_time_limit) && query_time_limit > 0.0, "query_time_limit",
         query_time_limit, " s", "must be finite and > 0");
+  check(grid_search_cells >= 1 && grid_search_cells <= 400'000'000, "grid_search_cells",
+        grid_search_cells, " cells", "must be in 1..400000000");
 }
 
 void MilestoneIndex::build(const std::vector<Point2>& points, double bucket_size) {
@@ -174,15 +176,30 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
       const auto b = static_cast<std::uint32_t>(boost::target(*it, g));
       if (a != b) edge_list.emplace_back(std::min(a, b), std::max(a, b));
     }
+    // Buckets about two milestone spacings wide: a k-nearest query reads a handful of them.
+    const double area = static_cast<double>(space->valid_cells()) * clearance->frame().resolution *
+                        clearance->frame().resolution;
+    index.build(vertices, std::max(2.0 * std::sqrt(area / std::max<std::size_t>(n, 1)),
+                                   clearance->frame().resolution));
+    const RepairResult repair = connect_roadmap_pieces(*space, &vertices, index,
+                                                       !lazy && !stop.stop_requested(), &edge_list);
+    if (vertices.size() != n) {  // grid links added milestones
+      index.build(vertices, std::max(2.0 * std::sqrt(area / static_cast<double>(n)),
+                                     clearance->frame().resolution));
+    }
+    report.repair_edges = repair.edges_added;
+    report.split_regions = repair.split_regions;
+    report.grid_links = repair.grid_links;
     std::sort(edge_list.begin(), edge_list.end());
     edge_list.erase(std::unique(edge_list.begin(), edge_list.end()), edge_list.end());
     edge_count = edge_list.size();
-    offsets.assign(n + 1, 0);
+    const std::size_t nv = vertices.size();
+    offsets.assign(nv + 1, 0);
     for (const auto& [a, b] : edge_list) {
       ++offsets[a + 1];
       ++offsets[b + 1];
     }
-    for (std::size_t v = 0; v < n; ++v) offsets[v + 1] += offsets[v];
+    for (std::size_t v = 0; v < nv; ++v) offsets[v + 1] += offsets[v];
     targets.resize(2 * edge_count);
     lengths.resize(2 * edge_count);
     edge_ids.resize(2 * edge_count);
@@ -202,11 +219,6 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
     for (std::size_t e = 0; e < edge_count; ++e) {
       edge_state[e].store(lazy ? kEdgeUnchecked : kEdgeValid, std::memory_order_relaxed);
     }
-    // Buckets about two milestone spacings wide: a k-nearest query reads a handful of them.
-    const double area = static_cast<double>(space->valid_cells()) * clearance->frame().resolution *
-                        clearance->frame().resolution;
-    index.build(vertices, std::max(2.0 * std::sqrt(area / std::max<std::size_t>(n, 1)),
-                                   clearance->frame().resolution));
     if (stop.stop_requested()) {
       report.status = PlanStatus::Cancelled;
     } else if (timed_out && n < target) {
@@ -232,8 +244,14 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
         m << "no free space keeps the required clearance of " << config.required_clearance()
           << " m (robot_radius + z_safe + margin) anywhere on the map";
       } else {
-        m << "roadmap built: " << report.milestones << " milestones, " << report.edges
-          << " edges in " << report.build_time_s << " s";
+        m << "roadmap built: " << report.milestones << " milestones, " << report.edges << " edges ("
+          << report.repair_edges << " joining pieces, " << report.grid_links
+          << " of them along grid routes) in " << report.build_time_s << " s";
+        if (report.split_regions > 0) {
+          m << "; " << report.split_regions
+            << " free region(s) still in several roadmap pieces (queries between them use the "
+               "grid search)";
+        }
       }
   }
   report.message = m.str();

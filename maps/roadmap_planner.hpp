@@ -26,13 +26,20 @@ enum class PlannerAlgorithm : std::uint8_t {
 /// Planner parameters. The route keeps robot_radius + z_safe + margin from every blocking cell.
 struct PlannerConfig {
   PlannerAlgorithm algorithm{PlannerAlgorithm::PRM};
-  double robot_radius{0.35};      ///< [m] disc enclosing the robot (Segway RMP 200 ~0.35)
-  double z_safe{0.15};            ///< [m] the controller's CBF safety distance (paper's z_safe)
-  double margin{0.05};            ///< [m] extra slack so routes do not graze the CBF boundary
-  int milestones{5000};           ///< roadmap size to build
-  double build_time_limit{10.0};  ///< [s] the build stops early (status Timeout) after this
-  double query_time_limit{0.5};   ///< [s] a query gives up (status Timeout) after this
-  unsigned seed{1};               ///< roadmap sampling seed (same seed, same roadmap)
+  double robot_radius{0.35};  ///< [m] disc enclosing the robot (Segway RMP 200 ~0.35)
+  double z_safe{0.15};        ///< [m] the controller's CBF safety distance (paper's z_safe)
+  double margin{0.05};        ///< [m] extra slack so routes do not graze the CBF boundary
+  int milestones{5000};       ///< roadmap size to build
+  /// [s] safety net only: the build stops early (status Timeout) after this. The roadmap is
+  /// otherwise determined by `milestones` and `seed`, never by the clock.
+  double build_time_limit{10.0};
+  /// [s] safety net only, for a starved machine: a query gives up (status Timeout) after this.
+  /// Queries are bounded by work (`grid_search_cells`), so outcomes do not depend on load.
+  double query_time_limit{0.5};
+  /// Cells the grid fallback search may expand in one query before it gives up (status
+  /// Timeout): the work bound of a query, ~0.1-0.3 us per cell.
+  int grid_search_cells{400'000};
+  unsigned seed{1};  ///< roadmap sampling and route shortening seed (same seed, same routes)
 
   /// robot_radius + z_safe + margin [m].
   double required_clearance() const { return robot_radius + z_safe + margin; }
@@ -43,7 +50,7 @@ struct PlannerConfig {
 /// Outcome of building the roadmap or of one query.
 enum class PlanStatus : std::uint8_t {
   Exact,         ///< route from start to goal (for a build: all milestones built)
-  Timeout,       ///< time limit reached (build: fewer milestones; query: no route yet)
+  Timeout,       ///< time or work limit reached (build: fewer milestones; query: no route yet)
   InvalidStart,  ///< start outside the map, in an obstacle/unknown cell, or too close to one
   InvalidGoal,   ///< same for the goal
   Unreachable,   ///< no collision-free route exists: start and goal are in separate free regions
@@ -75,6 +82,9 @@ struct BuildReport {
   double build_time_s{0.0};  ///< [s] including the free-space analysis
   std::size_t milestones{0};
   std::size_t edges{0};
+  std::size_t repair_edges{0};   ///< edges added to join roadmap pieces of one free region
+  std::size_t grid_links{0};     ///< pieces joined along a grid route (its points are milestones)
+  std::size_t split_regions{0};  ///< free regions whose milestones are still in several pieces
 };
 
 /// A PRM roadmap over one map and one required clearance. Construction builds the roadmap (can

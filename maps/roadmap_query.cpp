@@ -2,6 +2,7 @@
 // edges on first use), shorten with OMPL's PathSimplifier, add headings.
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -39,6 +40,31 @@ std::string where(const char* name, double x, double y) {
 }
 
 double distance(Point2 a, Point2 b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+/// OMPL's PathSimplifier draws its shortcuts from an RNG seeded by a process-wide generator (a
+/// different route every run). Seeding it per query, from the planner's seed and the query
+/// itself, makes every route repeatable whatever the order or the thread of the queries.
+class SeededSimplifier final : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, std::uint_fast32_t seed)
+      : og::PathSimplifier(si) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+std::uint64_t mix(std::uint64_t h, std::uint64_t v) {  // splitmix64 finaliser over h ^ v
+  std::uint64_t z = h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+/// Simplifier seed of one query: the planner's seed and the exact start and goal coordinates.
+std::uint_fast32_t query_seed(unsigned seed, Point2 s, Point2 g) {
+  std::uint64_t h = seed;
+  for (const double v : {s.x, s.y, g.x, g.y}) h = mix(h, std::bit_cast<std::uint64_t>(v));
+  return static_cast<std::uint_fast32_t>(h & 0xffffffffu);
+}
 
 }  // namespace
 
@@ -208,12 +234,18 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
     if (roadmap_missed) {
       // The same free region holds both, so a passage exists that the roadmap does not cover
       // (typically a door barely wider than the robot): search the grid instead.
-      switch (grid_route(*space, s, g, deadline, stop, &route)) {
+      switch (grid_route(*space, s, g, static_cast<std::size_t>(config.grid_search_cells), deadline,
+                         stop, &route)) {
         case GridRouteStatus::Found:
           route = shortcut_greedy(*space, route);
           break;
         case GridRouteStatus::Cancelled:
           return finish(PlanStatus::Cancelled, "route request cancelled");
+        case GridRouteStatus::OutOfBudget:
+          return finish(PlanStatus::Timeout,
+                        format("no route within grid_search_cells = %d: the roadmap misses this "
+                               "passage and the grid search gave up (build a denser roadmap)",
+                               config.grid_search_cells));
         case GridRouteStatus::Timeout:
           return finish(PlanStatus::Timeout,
                         format("no route within query_time_limit = %.3f s (the roadmap misses "
@@ -236,7 +268,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       path.append(work);
     }
     query_si->freeState(work);
-    og::PathSimplifier simplifier(query_si);
+    SeededSimplifier simplifier(query_si, query_seed(config.seed, s, g));
     simplifier.reduceVertices(path);
     simplifier.shortcutPath(path);
     simplifier.reduceVertices(path);
