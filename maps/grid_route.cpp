@@ -153,6 +153,62 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal, st
   return GridRouteStatus::Found;
 }
 
+GridRouteStatus grid_link(const FreeSpace& space, Point2 p, const std::vector<Point2>& milestones,
+                          const std::vector<std::pair<std::uint64_t, std::uint32_t>>& milestone_cells,
+                          std::size_t max_cells, std::chrono::steady_clock::time_point deadline,
+                          const std::stop_token& stop, std::vector<Point2>* route,
+                          std::uint32_t* id, std::size_t* expanded) {
+  const GridFrame& f = space.frame();
+  int pc = 0, pr = 0;
+  if (!f.world_to_cell(p.x, p.y, &pc, &pr) || !space.valid_cell(pc, pr)) {
+    return GridRouteStatus::NoRoute;
+  }
+  const auto w = static_cast<std::uint32_t>(f.width);
+  FlatCellMap seen;  // parent cell of each reached cell
+  std::vector<std::uint32_t> queue{static_cast<std::uint32_t>(f.index(pc, pr))};
+  seen.at(queue[0]).parent = queue[0];
+  std::size_t head = 0;
+  struct Report {  // the expansion count on every way out
+    std::size_t* out;
+    const std::size_t& head;
+    ~Report() {
+      if (out) *out = head;
+    }
+  } report{expanded, head};
+  for (; head < queue.size(); ++head) {
+    if (head >= max_cells) return GridRouteStatus::OutOfBudget;
+    if (head % 4096 == 4095) {
+      if (stop.stop_requested()) return GridRouteStatus::Cancelled;
+      if (std::chrono::steady_clock::now() > deadline) return GridRouteStatus::Timeout;
+    }
+    const std::uint32_t v = queue[head];
+    const auto it = std::lower_bound(milestone_cells.begin(), milestone_cells.end(),
+                                     std::pair<std::uint64_t, std::uint32_t>{v, 0});
+    if (it != milestone_cells.end() && it->first == v) {
+      *id = it->second;
+      std::vector<Point2> cells;
+      for (std::uint32_t c = v;; c = seen.at(c).parent) {
+        cells.push_back(f.grid_to_world((c % w) + 0.5, (c / w) + 0.5));
+        if (seen.at(c).parent == c) break;
+      }
+      route->assign({p});
+      route->insert(route->end(), cells.rbegin(), cells.rend());
+      route->push_back(milestones[it->second]);
+      return GridRouteStatus::Found;
+    }
+    const int c = static_cast<int>(v % w), r = static_cast<int>(v / w);
+    for (const auto& [dc, dr] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      if (!space.valid_cell(c + dc, r + dr)) continue;
+      const auto n = static_cast<std::uint32_t>(f.index(c + dc, r + dr));
+      Node& node = seen.at(n);
+      if (node.parent != kNone) continue;
+      node.parent = v;
+      queue.push_back(n);
+    }
+  }
+  return GridRouteStatus::NoRoute;
+}
+
 std::vector<Point2> shortcut_greedy(const FreeSpace& space, const std::vector<Point2>& route) {
   if (route.size() <= 2) return route;
   std::vector<Point2> out{route.front()};

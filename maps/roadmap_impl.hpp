@@ -52,6 +52,9 @@ struct RoadmapPlanner::Impl {
   std::unique_ptr<std::atomic<std::uint8_t>[]> edge_state;
   std::size_t edge_count{0};
   MilestoneIndex index;
+  /// (cell index, milestone) sorted: where a grid search from a start or goal that sees no
+  /// milestone may stop.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> milestone_cells;
 
   /// OMPL view of the free space with the exact motion check, for the PathSimplifier.
   ompl::base::SpaceInformationPtr query_si;

@@ -215,6 +215,13 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
         edge_ids[slot] = e;
       }
     }
+    for (std::uint32_t v = 0; v < nv; ++v) {
+      int col = 0, row = 0;
+      if (clearance->frame().world_to_cell(vertices[v].x, vertices[v].y, &col, &row)) {
+        milestone_cells.emplace_back(clearance->frame().index(col, row), v);
+      }
+    }
+    std::sort(milestone_cells.begin(), milestone_cells.end());
     edge_state = std::make_unique<std::atomic<std::uint8_t>[]>(edge_count);
     for (std::size_t e = 0; e < edge_count; ++e) {
       edge_state[e].store(lazy ? kEdgeUnchecked : kEdgeValid, std::memory_order_relaxed);

@@ -212,13 +212,41 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       }
       return links;
     };
-    const auto start_links = links_of(s);
-    const auto goal_links = start_links.empty() ? start_links : links_of(g);
+    auto start_links = links_of(s);
+    auto goal_links = start_links.empty() ? start_links : links_of(g);
+    // A start or goal that sees none of its nearest milestones (a pocket behind shelves) is
+    // linked by a short grid search to the nearest milestone instead.
+    std::vector<Point2> head, tail;
+    std::size_t grid_budget = static_cast<std::size_t>(config.grid_search_cells);
+    auto grid_link_of = [&](Point2 p, std::vector<Point2>* path, Links* links) {
+      std::uint32_t m = 0;
+      std::size_t used = 0;
+      const auto status = grid_link(*space, p, vertices, milestone_cells, grid_budget, deadline,
+                                    stop, path, &m, &used);
+      grid_budget -= std::min(grid_budget, used);
+      if (status == GridRouteStatus::Found) *links = {{m, 0.0}};
+      return status;
+    };
+    Point2 s_link = s, g_link = g;
+    if (start_links.empty() && grid_link_of(s, &head, &start_links) == GridRouteStatus::Found) {
+      s_link = head.back();
+      result.used_grid_fallback = true;
+    }
+    if (!start_links.empty() && goal_links.empty()) goal_links = links_of(g);
+    if (goal_links.empty() && grid_link_of(g, &tail, &goal_links) == GridRouteStatus::Found) {
+      std::reverse(tail.begin(), tail.end());
+      g_link = tail.front();
+      result.used_grid_fallback = true;
+    }
+    if (stop.stop_requested()) return finish(PlanStatus::Cancelled, "route request cancelled");
 
     bool roadmap_missed = start_links.empty() || goal_links.empty();
     if (!roadmap_missed) {
-      switch (search_roadmap(s, g, start_links, goal_links, deadline, stop, &route)) {
+      switch (
+          search_roadmap(s_link, g_link, start_links, goal_links, deadline, stop, &route)) {
         case SearchStatus::Found:
+          route.insert(route.begin(), head.begin(), head.end());
+          route.insert(route.end(), tail.begin(), tail.end());
           break;
         case SearchStatus::NoPath:
           roadmap_missed = true;
