@@ -219,6 +219,23 @@ void scan_benchmark(benchmark::State& state, const OccupancyMap& map) {
 void BM_Scan1081Synthetic4000(benchmark::State& state) { scan_benchmark(state, synthetic_map()); }
 BENCHMARK(BM_Scan1081Synthetic4000)->Unit(benchmark::kMicrosecond);
 
+/// The robot's case: consecutive scans from a pose moving 2.5 cm and turning 0.01 rad per scan
+/// (1 m/s at 40 Hz) along a 20 m straight hall, so the field around the robot stays in cache.
+void BM_Scan1081Synthetic4000Driving(benchmark::State& state) {
+  const OccupancyMap& map = synthetic_map();
+  LaserSimulator laser(map, LaserGeometry::utm_30lx(), {0.01, 0.0}, 1);
+  std::vector<float> ranges(static_cast<std::size_t>(laser.geometry().beams()));
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const double s = 0.025 * static_cast<double>(k % 720);  // 18 m, then back to the start
+    laser.scan({-98.0 + s, -90.0, 0.01 * static_cast<double>(k % 720)}, {}, ranges);
+    ++k;
+    benchmark::DoNotOptimize(ranges.data());
+  }
+  state.counters["beams"] = static_cast<double>(ranges.size());
+}
+BENCHMARK(BM_Scan1081Synthetic4000Driving)->Unit(benchmark::kMicrosecond);
+
 void BM_Scan1081Willow(benchmark::State& state) {
   scan_benchmark(state, OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
                                            "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml"));

@@ -188,8 +188,8 @@ bool FreeSpace::valid_segment(Point2 a, Point2 b) const {
 bool FreeSpace::trace(Point2 ga, Point2 gb) const {
   constexpr int kWalkCells = 8;
   const double dx = gb.x - ga.x, dy = gb.y - ga.y;
-  const double length = std::hypot(dx, dy);  // [cells]
-  if (length == 0.0) return true;            // one point, its cell checked by the caller
+  const double length = std::sqrt(dx * dx + dy * dy);  // [cells]
+  if (length == 0.0) return true;                      // one point, its cell checked by the caller
   const double ux = dx / length, uy = dy / length;
   const double inv_res = 1.0 / frame_.resolution;
   double t = 0.0;  // [cells] along the segment

@@ -153,11 +153,12 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal, st
   return GridRouteStatus::Found;
 }
 
-GridRouteStatus grid_link(const FreeSpace& space, Point2 p, const std::vector<Point2>& milestones,
-                          const std::vector<std::pair<std::uint64_t, std::uint32_t>>& milestone_cells,
-                          std::size_t max_cells, std::chrono::steady_clock::time_point deadline,
-                          const std::stop_token& stop, std::vector<Point2>* route,
-                          std::uint32_t* id, std::size_t* expanded) {
+GridRouteStatus grid_link(
+    const FreeSpace& space, Point2 p, const std::vector<Point2>& milestones,
+    const std::vector<std::pair<std::uint64_t, std::uint32_t>>& milestone_cells,
+    std::size_t max_cells, std::chrono::steady_clock::time_point deadline,
+    const std::stop_token& stop, std::vector<Point2>* route, std::uint32_t* id,
+    std::size_t* expanded) {
   const GridFrame& f = space.frame();
   int pc = 0, pr = 0;
   if (!f.world_to_cell(p.x, p.y, &pc, &pr) || !space.valid_cell(pc, pr)) {

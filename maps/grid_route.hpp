@@ -5,8 +5,8 @@
 
 #include <chrono>
 #include <cstdint>
-#include <utility>
 #include <stop_token>
+#include <utility>
 #include <vector>
 
 #include "maps/free_space.hpp"
@@ -28,11 +28,12 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal, st
 /// the nearest cell holding a milestone; `milestone_cells` is sorted (cell index, milestone id).
 /// On Found, `route` runs from p over cell centres to that milestone's position `milestones[id]`
 /// and `*id` is set. Every segment is valid. Bounded like grid_route().
-GridRouteStatus grid_link(const FreeSpace& space, Point2 p, const std::vector<Point2>& milestones,
-                          const std::vector<std::pair<std::uint64_t, std::uint32_t>>& milestone_cells,
-                          std::size_t max_cells, std::chrono::steady_clock::time_point deadline,
-                          const std::stop_token& stop, std::vector<Point2>* route,
-                          std::uint32_t* id, std::size_t* expanded = nullptr);
+GridRouteStatus grid_link(
+    const FreeSpace& space, Point2 p, const std::vector<Point2>& milestones,
+    const std::vector<std::pair<std::uint64_t, std::uint32_t>>& milestone_cells,
+    std::size_t max_cells, std::chrono::steady_clock::time_point deadline,
+    const std::stop_token& stop, std::vector<Point2>* route, std::uint32_t* id,
+    std::size_t* expanded = nullptr);
 
 /// Greedy shortcut: from each kept point, jump to the farthest later point still visible.
 std::vector<Point2> shortcut_greedy(const FreeSpace& space, const std::vector<Point2>& route);

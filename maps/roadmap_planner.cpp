@@ -117,7 +117,8 @@ void MilestoneIndex::nearest(Point2 q, std::size_t k,
                                 static_cast<std::size_t>(x);
           for (std::uint32_t j = start_[b]; j < start_[b + 1]; ++j) {
             const Point2& p = (*points_)[ids_[j]];
-            out->emplace_back(std::hypot(p.x - q.x, p.y - q.y), ids_[j]);
+            const double dx = p.x - q.x, dy = p.y - q.y;
+            out->emplace_back(std::sqrt(dx * dx + dy * dy), ids_[j]);
           }
         }
         if (r == 0) break;

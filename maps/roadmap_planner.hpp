@@ -25,7 +25,9 @@ enum class PlannerAlgorithm : std::uint8_t {
 
 /// Planner parameters. The route keeps robot_radius + z_safe + margin from every blocking cell.
 struct PlannerConfig {
-  PlannerAlgorithm algorithm{PlannerAlgorithm::PRM};
+  /// PRM* by default: with 5000 milestones it connects a 200 m building and answers queries
+  /// fastest (docs/maps.md "Which algorithm").
+  PlannerAlgorithm algorithm{PlannerAlgorithm::PRMstar};
   double robot_radius{0.35};  ///< [m] disc enclosing the robot (Segway RMP 200 ~0.35)
   double z_safe{0.15};        ///< [m] the controller's CBF safety distance (paper's z_safe)
   double margin{0.05};        ///< [m] extra slack so routes do not graze the CBF boundary

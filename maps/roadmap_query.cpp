@@ -28,6 +28,10 @@ constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 /// Milestones tried when linking the start or the goal into the roadmap, and links kept.
 constexpr std::size_t kLinkCandidates = 24;
 constexpr std::size_t kLinksKept = 6;
+/// A* heuristic weight: > 1 makes the search greedier (far fewer vertices popped on a 200 m
+/// map), at the price of a roadmap path up to this factor longer than the shortest one before
+/// the simplifier shortens it.
+constexpr double kHeuristicWeight = 1.5;
 
 std::string format(const char* fmt, auto... args) {
   char buf[256];
@@ -39,7 +43,12 @@ std::string where(const char* name, double x, double y) {
   return format("%s (%.2f, %.2f)", name, x, y);
 }
 
-double distance(Point2 a, Point2 b) { return std::hypot(a.x - b.x, a.y - b.y); }
+// sqrt, not std::hypot: this runs for every A* push, and hypot's overflow care costs 3-4x here
+// (map coordinates are far from overflowing).
+double distance(Point2 a, Point2 b) {
+  const double dx = a.x - b.x, dy = a.y - b.y;
+  return std::sqrt(dx * dx + dy * dy);
+}
 
 /// OMPL's PathSimplifier draws its shortcuts from an RNG seeded by a process-wide generator (a
 /// different route every run). Seeding it per query, from the planner's seed and the query
@@ -97,7 +106,7 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
     if (edge == kNone || edge_state[edge].load(std::memory_order_relaxed) == kEdgeValid) {
       cost[to] = c;
     }
-    open.push({c + distance(point_of(to), g), c, to, from, edge});
+    open.push({c + kHeuristicWeight * distance(point_of(to), g), c, to, from, edge});
   };
   cost[S] = 0.0;
   open.push({distance(s, g), 0.0, S, kNone, kNone});
@@ -242,8 +251,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
 
     bool roadmap_missed = start_links.empty() || goal_links.empty();
     if (!roadmap_missed) {
-      switch (
-          search_roadmap(s_link, g_link, start_links, goal_links, deadline, stop, &route)) {
+      switch (search_roadmap(s_link, g_link, start_links, goal_links, deadline, stop, &route)) {
         case SearchStatus::Found:
           route.insert(route.begin(), head.begin(), head.end());
           route.insert(route.end(), tail.begin(), tail.end());
