@@ -17,7 +17,8 @@ namespace {
 /// Milestones tried around each milestone of a minor piece.
 constexpr std::size_t kRepairNeighbours = 32;
 /// Pieces still apart after the straight edges get a breadth-first search over the cells of their
-/// milestones' bounding box grown by kBridgeMargin [m], largest pieces first, for at most
+/// milestones' bounding box grown by kBridgeMargin [m] (4x and 16x if that box holds no other
+/// piece), largest pieces first, for at most
 /// kBridgePieces pieces whose boxes hold kBridgeCells cells together (1 byte each, a few ns per
 /// cell searched).
 constexpr double kBridgeMargin = 10.0;
@@ -59,13 +60,14 @@ class DisjointSets {
 };
 
 /// BFS from every milestone of `piece` to the nearest cell holding a milestone of another piece
-/// of the same region, inside the piece's grown bounding box. On success `route` runs from
+/// of the same region, inside the piece's bounding box grown by `margin` [m] (its cells are
+/// taken from `budget`; false if the budget cannot cover them). On success `route` runs from
 /// milestone `from` (in the piece) over cell centres (4-neighbours: every step is a valid
 /// segment) to milestone `to`.
 bool bridge_piece(const FreeSpace& space, const std::vector<Point2>& vertices,
                   const std::vector<int>& region, DisjointSets& sets, std::uint32_t piece,
-                  std::size_t* budget, std::vector<Point2>* route, std::uint32_t* from,
-                  std::uint32_t* to) {
+                  double margin, std::size_t* budget, std::vector<Point2>* route,
+                  std::uint32_t* from, std::uint32_t* to) {
   const GridFrame& f = space.frame();
   const auto n = static_cast<std::uint32_t>(vertices.size());
   int c0 = f.width, c1 = -1, r0 = f.height, r1 = -1, reg = -1;
@@ -82,7 +84,7 @@ bool bridge_piece(const FreeSpace& space, const std::vector<Point2>& vertices,
     r1 = std::max(r1, r);
   }
   if (reg < 0) return false;
-  const int grow = static_cast<int>(std::ceil(kBridgeMargin / f.resolution));
+  const int grow = static_cast<int>(std::ceil(margin / f.resolution));
   c0 = std::max(0, c0 - grow);
   r0 = std::max(0, r0 - grow);
   c1 = std::min(f.width - 1, c1 + grow);
@@ -197,43 +199,56 @@ RepairResult connect_roadmap_pieces(const FreeSpace& space, std::vector<Point2>*
   // Still apart (a door the samples missed): a breadth-first search over the valid cells around
   // the piece, from all its milestones at once, to the first cell holding a milestone of
   // another piece of the region; the shortened cell route becomes new milestones and edges.
-  // Largest pieces first: they carry the most queries.
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> pieces;  // (size, root)
-  for (std::uint32_t v = 0; add_edges && v < n; ++v) {
-    if (region[v] >= 0 && sets.find(v) == v &&
-        v != sets.find(main_root[static_cast<std::size_t>(region[v])])) {
-      pieces.emplace_back(sets.size(v), v);
-    }
-  }
-  std::sort(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : a.second < b.second;
-  });
-  if (pieces.size() > static_cast<std::size_t>(kBridgePieces)) pieces.resize(kBridgePieces);
+  // Largest pieces first: they carry the most queries. A piece may join another minor piece
+  // that then outgrows the region's main piece, so rounds repeat until nothing joins.
   std::size_t budget = kBridgeCells;
-  for (const auto& [size, root] : pieces) {
-    const std::uint32_t piece = sets.find(root);
-    const auto r = static_cast<std::size_t>(region[root]);
-    if (piece == sets.find(main_root[r])) continue;  // joined meanwhile
-    std::vector<Point2> route;
-    std::uint32_t from = n, to = n;
-    if (!bridge_piece(space, vertices, region, sets, piece, &budget, &route, &from, &to)) continue;
-    route = shortcut_greedy(space, route);
-    std::uint32_t prev = from;
-    for (std::size_t i = 1; i + 1 < route.size(); ++i) {
-      const auto id = static_cast<std::uint32_t>(vertices.size());
-      vertices.push_back(route[i]);
-      region.push_back(region[from]);
-      sets.add();
-      edges->emplace_back(prev, id);
-      sets.unite(prev, id);
-      prev = id;
+  int tries = 0;
+  for (bool joined = add_edges; joined && tries < kBridgePieces;) {
+    joined = false;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> pieces;  // (size, root)
+    for (std::uint32_t v = 0; v < n; ++v) {
+      if (region[v] >= 0 && sets.find(v) == v &&
+          v != sets.find(main_root[static_cast<std::size_t>(region[v])])) {
+        pieces.emplace_back(sets.size(v), v);
+      }
     }
-    edges->emplace_back(std::min(prev, to), std::max(prev, to));
-    sets.unite(prev, to);
-    result.edges_added += route.size() - 1;
-    result.grid_links += 1;
-    main_root[r] = sets.find(main_root[r]);
-    refresh_main(to);
+    std::sort(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    });
+    for (const auto& [size, root] : pieces) {
+      if (++tries > kBridgePieces) break;
+      const std::uint32_t piece = sets.find(root);
+      const auto r = static_cast<std::size_t>(region[root]);
+      if (piece == sets.find(main_root[r])) continue;  // joined meanwhile
+      std::vector<Point2> route;
+      std::uint32_t from = n, to = n;
+      // A wider box only if the narrow one holds no other piece (a long empty corridor).
+      bool found = false;
+      for (const double margin : {kBridgeMargin, 4.0 * kBridgeMargin, 16.0 * kBridgeMargin}) {
+        found =
+            bridge_piece(space, vertices, region, sets, piece, margin, &budget, &route, &from, &to);
+        if (found) break;
+      }
+      if (!found) continue;
+      route = shortcut_greedy(space, route);
+      std::uint32_t prev = from;
+      for (std::size_t i = 1; i + 1 < route.size(); ++i) {
+        const auto id = static_cast<std::uint32_t>(vertices.size());
+        vertices.push_back(route[i]);
+        region.push_back(region[from]);
+        sets.add();
+        edges->emplace_back(prev, id);
+        sets.unite(prev, id);
+        prev = id;
+      }
+      edges->emplace_back(std::min(prev, to), std::max(prev, to));
+      sets.unite(prev, to);
+      result.edges_added += route.size() - 1;
+      result.grid_links += 1;
+      joined = true;
+      main_root[r] = sets.find(main_root[r]);
+      refresh_main(to);
+    }
   }
   // Pieces left: regions whose milestones still form more than one piece.
   std::vector<std::uint32_t> seen_root(static_cast<std::size_t>(regions), n);

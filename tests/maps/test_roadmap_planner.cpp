@@ -297,6 +297,14 @@ TEST(RoadmapPlanner, ConfigErrorsNameTheField) {
   c = test_config();
   c.robot_radius = NAN;
   EXPECT_THROW(RoadmapPlanner(map, c), std::invalid_argument);
+  c = test_config();
+  c.grid_search_cells = 0;
+  try {
+    RoadmapPlanner p(map, c);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("grid_search_cells = 0 cells is invalid"));
+  }
 }
 
 TEST(RoadmapPlanner, SameSeedSameRoadmap) {
@@ -393,6 +401,88 @@ TEST(RoadmapPlanner, NoFreeSpaceAtAllIsReported) {
   const RoadmapPlanner planner(map, test_config());  // 0.5 m wide map, needs 0.33 m each side
   EXPECT_THAT(planner.build_report().message, HasSubstr("no free space"));
   EXPECT_EQ(planner.plan({0.25, 0.25, 0.0}, {0.3, 0.3, 0.0}).status, PlanStatus::InvalidStart);
+}
+
+/// 10 x 10 m, res 0.1: a U-shaped corridor 1.2 m wide (left leg, bottom, right leg) in rock.
+/// No point sees both the top of the left leg and the top of the right leg.
+OccupancyMap u_corridor_map() {
+  const int w = 100, h = 100;
+  std::vector<CellState> cells(static_cast<std::size_t>(w) * h, CellState::Occupied);
+  auto open = [&](int c0, int c1, int r0, int r1) {
+    for (int r = r0; r < r1; ++r) {
+      for (int c = c0; c < c1; ++c) cells[static_cast<std::size_t>(r) * w + c] = CellState::Free;
+    }
+  };
+  open(10, 22, 10, 90);  // left leg, x in [1.0, 2.2) m
+  open(10, 90, 10, 22);  // bottom
+  open(78, 90, 10, 90);  // right leg, x in [7.8, 9.0) m
+  return OccupancyMap::from_cells(cells, w, h, 0.1);
+}
+
+TEST(RoadmapPlanner, SameSeedSameRoutesInAnyQueryOrder) {
+  const OccupancyMap map =
+      OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
+                         "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml");
+  for (const PlannerAlgorithm algorithm : {PlannerAlgorithm::PRMstar, PlannerAlgorithm::PRM}) {
+    const PlannerConfig c = test_config(algorithm);
+    const RoadmapPlanner a(map, c), b(map, c);
+    const Oracle oracle(map, c.required_clearance());
+    std::mt19937 rng(31);
+    std::vector<std::pair<Pose2, Pose2>> pairs;
+    for (int k = 0; k < 30; ++k) {
+      const Point2 s = oracle.random_free(rng), g = oracle.random_free(rng);
+      pairs.push_back({{s.x, s.y, 0.0}, {g.x, g.y, 0.5}});
+    }
+    std::vector<PlanResult> from_a, from_b(pairs.size());
+    for (const auto& [s, g] : pairs) from_a.push_back(a.plan(s, g));
+    for (std::size_t k = pairs.size(); k-- > 0;)
+      from_b[k] = b.plan(pairs[k].first, pairs[k].second);
+    int routes = 0;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      SCOPED_TRACE("algorithm " + std::to_string(static_cast<int>(algorithm)) + " pair " +
+                   std::to_string(k));
+      ASSERT_EQ(from_a[k].status, from_b[k].status);
+      ASSERT_EQ(from_a[k].waypoints.size(), from_b[k].waypoints.size());
+      for (std::size_t i = 0; i < from_a[k].waypoints.size(); ++i) {
+        EXPECT_EQ(from_a[k].waypoints[i].x, from_b[k].waypoints[i].x);
+        EXPECT_EQ(from_a[k].waypoints[i].y, from_b[k].waypoints[i].y);
+        EXPECT_EQ(from_a[k].waypoints[i].yaw, from_b[k].waypoints[i].yaw);
+      }
+      routes += from_a[k].waypoints.size() > 2;  // went through the roadmap and the simplifier
+    }
+    EXPECT_GE(routes, 10);
+  }
+}
+
+TEST(RoadmapPlanner, PiecesOfOneFreeRegionAreJoinedAtBuild) {
+  for (const auto& yaml : test::shared_map_yamls()) {
+    const OccupancyMap map = OccupancyMap::load(yaml);
+    const RoadmapPlanner planner(map, test_config());
+    SCOPED_TRACE(yaml.string() + ": " + planner.build_report().message);
+    EXPECT_EQ(planner.build_report().split_regions, 0u);
+    for (const Point2& m : planner.milestones()) ASSERT_TRUE(planner.is_valid(m.x, m.y));
+  }
+}
+
+TEST(RoadmapPlanner, GoalThatSeesNoMilestoneIsLinkedByTheGridWithinItsBudget) {
+  const OccupancyMap map = u_corridor_map();
+  PlannerConfig c = test_config();
+  c.milestones = 1;  // one milestone cannot see both ends of the U
+  const Pose2 start{1.6, 8.5, 0.0}, goal{8.4, 8.5, 1.0};
+  const Oracle oracle(map, c.required_clearance());
+  ASSERT_EQ(oracle.region(start.x, start.y), oracle.region(goal.x, goal.y));
+  const RoadmapPlanner planner(map, c);
+  const PlanResult res = planner.plan(start, goal);
+  ASSERT_EQ(res.status, PlanStatus::Exact) << res.message;
+  EXPECT_TRUE(res.used_grid_fallback);
+  EXPECT_EQ(check_route(oracle, res, start, goal), "");
+
+  c.grid_search_cells = 1;
+  const RoadmapPlanner starved(map, c);
+  const PlanResult out = starved.plan(start, goal);
+  EXPECT_EQ(out.status, PlanStatus::Timeout);
+  EXPECT_THAT(out.message, HasSubstr("grid_search_cells = 1"));
+  EXPECT_TRUE(out.waypoints.empty());
 }
 
 }  // namespace
