@@ -52,6 +52,9 @@ struct RoadmapPlanner::Impl {
   std::unique_ptr<std::atomic<std::uint8_t>[]> edge_state;
   std::size_t edge_count{0};
   MilestoneIndex index;
+  /// (cell index, milestone) sorted: where a grid search from a start or goal that sees no
+  /// milestone may stop.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> milestone_cells;
 
   /// OMPL view of the free space with the exact motion check, for the PathSimplifier.
   ompl::base::SpaceInformationPtr query_si;
@@ -67,6 +70,21 @@ struct RoadmapPlanner::Impl {
                               clock::time_point deadline, const std::stop_token& stop,
                               std::vector<Point2>* route) const;
 };
+
+/// What connect_roadmap_pieces() did.
+struct RepairResult {
+  std::size_t edges_added{0};
+  std::size_t grid_links{0};     ///< pieces joined by a grid route (its points become milestones)
+  std::size_t split_regions{0};  ///< free regions whose milestones are still in several pieces
+};
+
+/// Joins pieces of the roadmap (`edges`, pairs a < b) that lie in one free region: straight
+/// valid edges to nearby milestones, then bounded grid searches whose shortened routes are
+/// appended to `vertices` (edges appended to `edges`; nothing if !add_edges, e.g. LazyPRM whose
+/// edges are not checked yet). `index` covers the original vertices. Deterministic.
+RepairResult connect_roadmap_pieces(const FreeSpace& space, std::vector<Point2>* vertices,
+                                    const MilestoneIndex& index, bool add_edges,
+                                    std::vector<std::pair<std::uint32_t, std::uint32_t>>* edges);
 
 /// OMPL SpaceInformation over (x, y) [m] for `space`; `lazy_edges` makes every motion valid
 /// (LazyPRM builds its roadmap without edge checks).

@@ -2,6 +2,7 @@
 // edges on first use), shorten with OMPL's PathSimplifier, add headings.
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +28,10 @@ constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 /// Milestones tried when linking the start or the goal into the roadmap, and links kept.
 constexpr std::size_t kLinkCandidates = 24;
 constexpr std::size_t kLinksKept = 6;
+/// A* heuristic weight: > 1 makes the search greedier (far fewer vertices popped on a 200 m
+/// map), at the price of a roadmap path up to this factor longer than the shortest one before
+/// the simplifier shortens it.
+constexpr double kHeuristicWeight = 1.5;
 
 std::string format(const char* fmt, auto... args) {
   char buf[256];
@@ -38,7 +43,37 @@ std::string where(const char* name, double x, double y) {
   return format("%s (%.2f, %.2f)", name, x, y);
 }
 
-double distance(Point2 a, Point2 b) { return std::hypot(a.x - b.x, a.y - b.y); }
+// sqrt, not std::hypot: this runs for every A* push, and hypot's overflow care costs 3-4x here
+// (map coordinates are far from overflowing).
+double distance(Point2 a, Point2 b) {
+  const double dx = a.x - b.x, dy = a.y - b.y;
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+/// OMPL's PathSimplifier draws its shortcuts from an RNG seeded by a process-wide generator (a
+/// different route every run). Seeding it per query, from the planner's seed and the query
+/// itself, makes every route repeatable whatever the order or the thread of the queries.
+class SeededSimplifier final : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, std::uint_fast32_t seed)
+      : og::PathSimplifier(si) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+std::uint64_t mix(std::uint64_t h, std::uint64_t v) {  // splitmix64 finaliser over h ^ v
+  std::uint64_t z = h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+/// Simplifier seed of one query: the planner's seed and the exact start and goal coordinates.
+std::uint_fast32_t query_seed(unsigned seed, Point2 s, Point2 g) {
+  std::uint64_t h = seed;
+  for (const double v : {s.x, s.y, g.x, g.y}) h = mix(h, std::bit_cast<std::uint64_t>(v));
+  return static_cast<std::uint_fast32_t>(h & 0xffffffffu);
+}
 
 }  // namespace
 
@@ -71,7 +106,7 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
     if (edge == kNone || edge_state[edge].load(std::memory_order_relaxed) == kEdgeValid) {
       cost[to] = c;
     }
-    open.push({c + distance(point_of(to), g), c, to, from, edge});
+    open.push({c + kHeuristicWeight * distance(point_of(to), g), c, to, from, edge});
   };
   cost[S] = 0.0;
   open.push({distance(s, g), 0.0, S, kNone, kNone});
@@ -186,13 +221,40 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       }
       return links;
     };
-    const auto start_links = links_of(s);
-    const auto goal_links = start_links.empty() ? start_links : links_of(g);
+    auto start_links = links_of(s);
+    auto goal_links = start_links.empty() ? start_links : links_of(g);
+    // A start or goal that sees none of its nearest milestones (a pocket behind shelves) is
+    // linked by a short grid search to the nearest milestone instead.
+    std::vector<Point2> head, tail;
+    std::size_t grid_budget = static_cast<std::size_t>(config.grid_search_cells);
+    auto grid_link_of = [&](Point2 p, std::vector<Point2>* path, Links* links) {
+      std::uint32_t m = 0;
+      std::size_t used = 0;
+      const auto status = grid_link(*space, p, vertices, milestone_cells, grid_budget, deadline,
+                                    stop, path, &m, &used);
+      grid_budget -= std::min(grid_budget, used);
+      if (status == GridRouteStatus::Found) *links = {{m, 0.0}};
+      return status;
+    };
+    Point2 s_link = s, g_link = g;
+    if (start_links.empty() && grid_link_of(s, &head, &start_links) == GridRouteStatus::Found) {
+      s_link = head.back();
+      result.used_grid_fallback = true;
+    }
+    if (!start_links.empty() && goal_links.empty()) goal_links = links_of(g);
+    if (goal_links.empty() && grid_link_of(g, &tail, &goal_links) == GridRouteStatus::Found) {
+      std::reverse(tail.begin(), tail.end());
+      g_link = tail.front();
+      result.used_grid_fallback = true;
+    }
+    if (stop.stop_requested()) return finish(PlanStatus::Cancelled, "route request cancelled");
 
     bool roadmap_missed = start_links.empty() || goal_links.empty();
     if (!roadmap_missed) {
-      switch (search_roadmap(s, g, start_links, goal_links, deadline, stop, &route)) {
+      switch (search_roadmap(s_link, g_link, start_links, goal_links, deadline, stop, &route)) {
         case SearchStatus::Found:
+          route.insert(route.begin(), head.begin(), head.end());
+          route.insert(route.end(), tail.begin(), tail.end());
           break;
         case SearchStatus::NoPath:
           roadmap_missed = true;
@@ -208,12 +270,18 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
     if (roadmap_missed) {
       // The same free region holds both, so a passage exists that the roadmap does not cover
       // (typically a door barely wider than the robot): search the grid instead.
-      switch (grid_route(*space, s, g, deadline, stop, &route)) {
+      switch (grid_route(*space, s, g, static_cast<std::size_t>(config.grid_search_cells), deadline,
+                         stop, &route)) {
         case GridRouteStatus::Found:
           route = shortcut_greedy(*space, route);
           break;
         case GridRouteStatus::Cancelled:
           return finish(PlanStatus::Cancelled, "route request cancelled");
+        case GridRouteStatus::OutOfBudget:
+          return finish(PlanStatus::Timeout,
+                        format("no route within grid_search_cells = %d: the roadmap misses this "
+                               "passage and the grid search gave up (build a denser roadmap)",
+                               config.grid_search_cells));
         case GridRouteStatus::Timeout:
           return finish(PlanStatus::Timeout,
                         format("no route within query_time_limit = %.3f s (the roadmap misses "
@@ -236,7 +304,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       path.append(work);
     }
     query_si->freeState(work);
-    og::PathSimplifier simplifier(query_si);
+    SeededSimplifier simplifier(query_si, query_seed(config.seed, s, g));
     simplifier.reduceVertices(path);
     simplifier.shortcutPath(path);
     simplifier.reduceVertices(path);
