@@ -9,6 +9,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -152,9 +153,16 @@ void ScipEmulator::set_faults(const EmulatorFaults& faults) {
   faults_ = faults;
 }
 
-void ScipEmulator::disconnect() {
+void ScipEmulator::disconnect(double absent_for) {
+  absent_for_ = absent_for > 0.0 ? absent_for : 0.0;  // NaN and negatives: no absence
   disconnect_requested_ = true;
   const char c = 'd';
+  [[maybe_unused]] auto n = ::write(wake_[1], &c, 1);
+}
+
+void ScipEmulator::replug() {
+  replug_requested_ = true;
+  const char c = 'r';
   [[maybe_unused]] auto n = ::write(wake_[1], &c, 1);
 }
 
@@ -276,11 +284,20 @@ void ScipEmulator::run() {
       }
       close_client();
       if (config_.transport == EmulatorConfig::Transport::Pty) {
-        try {
-          open_pty();
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "safenav_scip_emulator: %s\n", e.what());
+        reopen_at_ = now() + absent_for_.load();
+        if (absent_for_.load() > 0.0 && !config_.pty_link.empty()) {
+          std::error_code ec;  // unplugged: the device node is gone until it comes back
+          std::filesystem::remove(config_.pty_link, ec);
         }
+      }
+    }
+    if (replug_requested_.exchange(false) && reopen_at_ >= 0.0) reopen_at_ = now();
+    if (reopen_at_ >= 0.0 && now() >= reopen_at_) {
+      reopen_at_ = -1.0;
+      try {
+        open_pty();
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "safenav_scip_emulator: %s\n", e.what());
       }
     }
     if (power_cycle_requested_.exchange(false)) {
@@ -310,6 +327,7 @@ void ScipEmulator::run() {
       fds[n++] = {client_fd_, static_cast<short>(POLLIN | (tx_.empty() ? 0 : POLLOUT)), 0};
     }
     int timeout_ms = 100;
+    if (reopen_at_ >= 0.0) due = due ? std::min(*due, reopen_at_) : reopen_at_;
     if (due) timeout_ms = std::clamp(static_cast<int>(std::ceil((*due - now()) * 1000.0)), 0, 100);
     if (::poll(fds, n, timeout_ms) < 0 && errno != EINTR) break;
     if (fds[0].revents & POLLIN) {

@@ -57,8 +57,14 @@ class ScipEmulator {
   std::string endpoint() const;       ///< "tcp:127.0.0.1:PORT" or the pty path
 
   void set_faults(const EmulatorFaults& faults);
-  /// Drops the client (TCP) or closes and recreates the pty (new slave path, link updated).
-  void disconnect();
+  /// Drops the client (TCP), or closes the pty and creates a new one after `absent_for` [s]
+  /// (like a USB unplug and replug: the link is removed meanwhile, then points at the new slave;
+  /// the kernel may give the new pty the old pty's number, as udev gives a replugged sensor its
+  /// old /dev/ttyACMn). Watch counters().connections, not the path, to see the new device.
+  /// `absent_for` = +infinity keeps the device unplugged until replug().
+  void disconnect(double absent_for = 0.0);
+  /// Ends the absence of a pty unplugged by disconnect() now.
+  void replug();
   /// Power-cycles the emulated sensor (URG-04LX falls back to SCIP 1.1).
   void power_cycle();
   EmulatorCounters counters() const;
@@ -94,6 +100,9 @@ class ScipEmulator {
   int wake_[2]{-1, -1};
   std::atomic<bool> stop_{false};
   std::atomic<bool> disconnect_requested_{false};
+  std::atomic<double> absent_for_{0.0};  // [s] of the pending disconnect
+  std::atomic<bool> replug_requested_{false};
+  double reopen_at_{-1.0};  // [s] emulator time of the pty's return; < 0: none
   std::atomic<bool> power_cycle_requested_{false};
   std::thread thread_;
   double t0_{0.0};

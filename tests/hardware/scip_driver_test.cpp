@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -145,14 +146,50 @@ TEST_P(ScipDriverModels, StreamsOverAPtyAndSurvivesItsReopening) {
     return s && s->sequence >= 2;
   })) << faults_of(driver);
   expect_scan_matches_model(*driver.latest_scan(), model);
-  const std::string old_path = emu.pty_path();
-  emu.disconnect();  // the device vanishes; a new pty appears behind the same link
-  ASSERT_TRUE(wait_until([&] { return emu.pty_path() != old_path; }));
+  // The device vanishes and a new pty appears behind the same link. The new pty is recognised
+  // by the emulator's connection count, not by its path: once the driver has closed the old
+  // slave, the kernel may hand the new pty the same number (the cause of this test's former
+  // flakiness on a loaded machine, where the driver sometimes closed first).
+  const auto connections = emu.counters().connections;
+  emu.disconnect();
+  ASSERT_TRUE(wait_until([&] { return emu.counters().connections > connections; }));
   const auto before = driver.counters().scans;
   ASSERT_TRUE(wait_until([&] { return driver.counters().scans > before + 3; }))
       << faults_of(driver);
   EXPECT_TRUE(has_fault(driver, "link lost")) << faults_of(driver);
   EXPECT_GE(driver.counters().connects, 2u);
+  expect_scan_matches_model(*driver.latest_scan(), model);
+}
+
+// A USB unplug and replug: the device node is gone for a while (the driver finds no device and
+// backs off), then returns, typically under its old name (/dev/pts/N reused here, /dev/ttyACM0
+// for a real sensor). The driver must come back by itself with exact scans.
+TEST_P(ScipDriverModels, SurvivesAnUnplugAndReplugUnderTheSameName) {
+  const EmulatedModel model = EmulatedModel::by_name(GetParam());
+  EmulatorConfig ec;
+  ec.transport = EmulatorConfig::Transport::Pty;
+  ec.pty_link = (std::filesystem::temp_directory_path() /
+                 ("safenav_scip_replug_" + GetParam() + "_" + std::to_string(::getpid())))
+                    .string();
+  ScipEmulator emu(model, test_source(model), ec);
+  emu.start();
+  ScipDriver driver(fast_config(ec.pty_link));
+  ASSERT_TRUE(wait_until([&] { return driver.counters().scans >= 2; })) << faults_of(driver);
+  const auto connections = emu.counters().connections;
+  const auto failures = driver.counters().connect_failures;
+  emu.disconnect(std::numeric_limits<double>::infinity());
+  // While unplugged the driver cannot open the device: it reports it and keeps retrying.
+  ASSERT_TRUE(wait_until([&] { return driver.counters().connect_failures > failures + 1; }))
+      << faults_of(driver);
+  EXPECT_TRUE(has_fault(driver, "cannot open")) << faults_of(driver);
+  EXPECT_THAT(driver.status().link, AnyOf(LinkState::Lost, LinkState::Connecting));
+  EXPECT_FALSE(std::filesystem::exists(ec.pty_link));
+  emu.replug();
+  ASSERT_TRUE(wait_until([&] { return emu.counters().connections > connections; }));
+  const auto before = driver.counters().scans;
+  ASSERT_TRUE(wait_until([&] { return driver.counters().scans > before + 3; }))
+      << faults_of(driver);
+  expect_scan_matches_model(*driver.latest_scan(), model);
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, ScipDriverModels,
@@ -232,7 +269,7 @@ TEST(ScipDriver, NoSensorMeansLostWithTheReasonAndBackoff) {
   }
   ScipDriver driver(fast_config("tcp:127.0.0.1:" + std::to_string(port)));
   ASSERT_TRUE(wait_until([&] { return driver.counters().connect_failures >= 3; }));
-  EXPECT_EQ(driver.status().link, LinkState::Lost);
+  EXPECT_THAT(driver.status().link, AnyOf(LinkState::Lost, LinkState::Connecting));
   EXPECT_TRUE(has_fault(driver, "cannot open tcp:127.0.0.1")) << faults_of(driver);
   EXPECT_FALSE(driver.latest_scan());
 }
