@@ -47,6 +47,7 @@ add_executable(scip_driver_tests
   scip_driver_test.cpp
   scip_emulator_test.cpp
   scip_sim_pipeline_test.cpp
+  scip_urg_library_test.cpp
 )
 target_link_libraries(scip_driver_tests PRIVATE safenav_hardware GTest::gtest_main GTest::gmock)
 gtest_discover_tests(scip_driver_tests TEST_PREFIX "hardware.scip." PROPERTIES LABELS hardware
