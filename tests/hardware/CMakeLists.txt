@@ -7,6 +7,7 @@ add_executable(rmp_tests
   rmp_device_emulator_test.cpp
   rmp_driver_test.cpp
   rmp_fault_test.cpp
+  rmp_libsegwayrmp_test.cpp
   rmp_model_test.cpp
   rmp_serial_pty_test.cpp
   rmp_transport_test.cpp
