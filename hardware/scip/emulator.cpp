@@ -198,7 +198,49 @@ void ScipEmulator::stop() {
   thread_.join();
 }
 
+namespace {
+
+/// The termios speed as a number [bit/s]; 0 for rates SCIP sensors do not use.
+int speed_of(speed_t s) {
+  switch (s) {
+    case B9600:
+      return 9600;
+    case B19200:
+      return 19200;
+    case B38400:
+      return 38400;
+    case B57600:
+      return 57600;
+    case B115200:
+      return 115200;
+    case B230400:
+      return 230400;
+    case B500000:
+      return 500000;
+    default:
+      return 0;
+  }
+}
+
+}  // namespace
+
+bool ScipEmulator::line_rate_matches() {
+  if (config_.transport != EmulatorConfig::Transport::Pty || pty_slave_fd_ < 0) return true;
+  if (!protocol_.model().serial_bit_rates) return true;  // USB-only models ignore the rate
+  termios tio{};
+  if (::tcgetattr(pty_slave_fd_, &tio) != 0) return true;
+  return speed_of(::cfgetospeed(&tio)) == protocol_.bit_rate();
+}
+
 void ScipEmulator::handle_input(const char* data, std::size_t n, double t) {
+  {
+    std::lock_guard lock(mutex_);
+    if (!line_rate_matches()) {
+      counters_.wrong_rate_bytes += n;
+      rx_line_.clear();
+      return;
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const char c = data[i];
     if (c == '\n' || c == '\r') {

@@ -39,6 +39,9 @@ struct EmulatorCounters {
   std::uint64_t dropped_lines{0};
   std::uint64_t corrupted_lines{0};
   std::uint64_t partial_lines{0};
+  /// Bytes ignored because the pty's bit rate (set by the client) was not the sensor's (RS-232C
+  /// model only): a UART at the wrong rate receives garbage, so the sensor answers nothing.
+  std::uint64_t wrong_rate_bytes{0};
 };
 
 class ScipEmulator {
@@ -76,6 +79,7 @@ class ScipEmulator {
   void open_pty();
   void close_client();
   void handle_input(const char* data, std::size_t n, double t);
+  bool line_rate_matches();  // with mutex_ held
   void send(const std::string& bytes);
   void flush();
   double now() const;

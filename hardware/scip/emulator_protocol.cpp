@@ -52,6 +52,7 @@ void EmulatorProtocol::power_cycle(double t) {
   laser_on_ = false;
   time_adjust_ = false;
   reboot_armed_ = false;
+  bit_rate_ = 19200;
   stream_.reset();
   timer_zero_ = t;
   timer_offset_ms_ = 0;

@@ -36,6 +36,8 @@ class EmulatorProtocol {
   bool laser_on() const { return laser_on_; }
   bool streaming() const { return stream_.has_value(); }
   bool scip2() const { return scip2_; }
+  /// RS-232C bit rate [bit/s] the sensor listens at (19200 after power-on and RS; SS changes it).
+  int bit_rate() const { return bit_rate_; }
   std::uint32_t timer_ms(double t) const;  ///< 24-bit sensor time at t
 
  private:

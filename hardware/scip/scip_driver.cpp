@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -84,18 +85,18 @@ class ScipDriver::Session {
 
  private:
   // Sends `command` and waits for the reply echoing it; other replies (late scans) are skipped.
-  bool transact(const std::string& command, Reply* out, std::string* error) {
+  bool transact(const std::string& command, Reply* out, std::string* error, double timeout = -1.0) {
+    if (timeout <= 0) timeout = d_.config_.reply_timeout;
     if (!link_.write(command + "\n", d_.config_.reply_timeout, error)) {
       *error = "write " + command + ": " + *error;
       return false;
     }
-    const double deadline = steady_now() + d_.config_.reply_timeout;
+    const double deadline = steady_now() + timeout;
     bool got = false;
     while (!got && !stop_.stop_requested()) {
       const double left = deadline - steady_now();
       if (left <= 0) {
-        *error =
-            "no reply to " + command + " within " + std::to_string(d_.config_.reply_timeout) + " s";
+        *error = "no reply to " + command + " within " + std::to_string(timeout) + " s";
         return false;
       }
       const long n = link_.read(buf_, sizeof buf_, std::min(left, 0.05), error);
@@ -139,7 +140,11 @@ class ScipDriver::Session {
     if (!link_.write("\n", d_.config_.reply_timeout, error)) return false;
     drain();
     Reply r;
-    if (!transact("QT", &r, error)) return false;
+    const int wanted_rate = link_.baud();  // 0: not a serial line
+    int rate = wanted_rate;
+    if (!transact("QT", &r, error) && (wanted_rate == 0 || !find_rate(&r, &rate, error))) {
+      return false;
+    }
     if (r.status == "E") {  // SCIP 1.1 sensor (URG-04LX): switch protocol for this power cycle
       if (!command_ok("SCIP2.0", &r, error)) return false;
       d_.report("scip11", "sensor answered in SCIP 1.1; switched it to SCIP 2.0");
@@ -151,6 +156,7 @@ class ScipDriver::Session {
       *error = describe_status("QT", r.status);
       return false;
     }
+    if (rate != wanted_rate) switch_rate(rate, wanted_rate);
     if (!command_ok("PP", &r, error)) return false;
     auto params = parse_parameters(r, error);
     if (!params) return false;
@@ -175,6 +181,48 @@ class ScipDriver::Session {
     d_.identity_ = std::move(identity);
     d_.model_ = model;
     return true;
+  }
+
+  // urg_library's connect_urg_device: a serial sensor silent at our rate may run at another one
+  // (a URG-04LX boots at 19200 bit/s). Try SCIP's rates that termios can set; QT answers.
+  bool find_rate(Reply* r, int* found, std::string* error) {
+    const int wanted = link_.baud();
+    const double probe = std::min(d_.config_.reply_timeout, 0.3);  // [s] urg_library: 0.14
+    std::string e;
+    for (const int candidate : {19200, 57600, 115200, 500000}) {
+      if (candidate == wanted || !link_.set_baud(candidate, &e)) continue;
+      if (!link_.write("\n", d_.config_.reply_timeout, &e)) break;
+      drain();
+      if (transact("QT", r, &e, probe)) {
+        *found = candidate;
+        return true;
+      }
+      if (e.find("no reply") == std::string::npos) break;  // the link failed, not the rate
+    }
+    link_.set_baud(wanted, &e);
+    *error += "; no reply at 19200, 57600, 115200 or 500000 bit/s either";
+    return false;
+  }
+
+  // change_sensor_baudrate: SS to the configured rate (00 switched, 03 already there), then the
+  // host follows; a model without serial rates (04) stays where it answered.
+  void switch_rate(int found, int wanted) {
+    char command[16];
+    std::snprintf(command, sizeof command, "SS%06d", wanted);
+    Reply r;
+    std::string e;
+    const std::string head = "sensor answered at " + std::to_string(found) + " bit/s";
+    if (!transact(command, &r, &e) || !r.status_sum_ok) {
+      d_.report("serial_rate", head + "; " + command + " failed (" + e + "); staying there");
+      return;
+    }
+    if ((r.status == "00" || r.status == "03") && link_.set_baud(wanted, &e)) {
+      drain();  // the sensor switches after its reply (urg_library waits 150 ms)
+      d_.report("serial_rate", head + "; switched it to " + std::to_string(wanted) + " bit/s");
+      return;
+    }
+    d_.report("serial_rate", head + "; " + describe_status(command, r.status) + "; staying there" +
+                                 (e.empty() ? "" : " (" + e + ")"));
   }
 
   // TM0, N × TM1 timed on the host, TM2. The round trip with the smallest delay gives the

@@ -1,7 +1,5 @@
 #include "hardware/scip/transport.hpp"
 
-#include "hardware/serial/termios_config.hpp"
-
 #include <fcntl.h>
 #include <netdb.h>
 #include <netinet/in.h>
@@ -16,6 +14,8 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+
+#include "hardware/serial/termios_config.hpp"
 
 namespace safenav::hardware::scip {
 namespace {
@@ -163,17 +163,34 @@ bool TcpTransport::write(std::string_view bytes, double timeout, std::string* er
   return fd_write(fd_, bytes, timeout, error);
 }
 
-SerialTransport::SerialTransport(std::string path, int baud) : path_(std::move(path)), baud_(baud) {
+SerialTransport::SerialTransport(std::string path, int baud)
+    : path_(std::move(path)), baud_(baud), current_baud_(baud) {
   serial::require_supported_baud(baud_);  // a configuration error: throw now, not per reconnect
 }
 
 SerialTransport::~SerialTransport() { close(); }
 
 bool SerialTransport::open(std::string* error) {
+  current_baud_ = baud_;
   if (!port_.open(path_, baud_)) {
     *error = port_.last_error();
     return false;
   }
+  return true;
+}
+
+bool SerialTransport::set_baud(int baud, std::string* error) {
+  if (!port_.is_open()) {
+    *error = path_ + " is not open";
+    return false;
+  }
+  try {
+    serial::configure_raw(port_.fd(), baud);
+  } catch (const std::exception& e) {
+    *error = path_ + ": " + e.what();
+    return false;
+  }
+  current_baud_ = baud;
   return true;
 }
 

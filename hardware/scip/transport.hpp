@@ -24,6 +24,13 @@ class ByteTransport {
   virtual bool write(std::string_view bytes, double timeout, std::string* error) = 0;
   /// "tcp:192.168.0.10:10940" or "/dev/ttyACM0".
   virtual std::string describe() const = 0;
+  /// The line's bit rate [bit/s] now; 0 where the notion does not apply (TCP).
+  virtual int baud() const { return 0; }
+  /// Changes the host side's bit rate (serial lines only); false with a reason otherwise.
+  virtual bool set_baud(int /*baud*/, std::string* error) {
+    *error = describe() + " has no bit rate";
+    return false;
+  }
 };
 
 /// Non-blocking connect with a timeout; TCP_NODELAY.
@@ -55,10 +62,13 @@ class SerialTransport final : public ByteTransport {
   long read(char* buf, std::size_t n, double timeout, std::string* error) override;
   bool write(std::string_view bytes, double timeout, std::string* error) override;
   std::string describe() const override { return path_; }
+  int baud() const override { return current_baud_; }
+  bool set_baud(int baud, std::string* error) override;
 
  private:
   std::string path_;
-  int baud_;
+  int baud_;          // configured: every open() starts here
+  int current_baud_;  // after set_baud()
   serial::SerialPort port_;
 };
 

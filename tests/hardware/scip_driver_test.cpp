@@ -146,6 +146,14 @@ TEST_P(ScipDriverModels, StreamsOverAPtyAndSurvivesItsReopening) {
     return s && s->sequence >= 2;
   })) << faults_of(driver);
   expect_scan_matches_model(*driver.latest_scan(), model);
+  if (model.serial_bit_rates) {
+    // The URG-04LX listens at 19200 bit/s after power-on and hears nothing at the driver's
+    // 115200: the driver finds its rate and moves it to 115200, as urg_library does.
+    EXPECT_TRUE(has_fault(driver, "sensor answered at 19200 bit/s; switched it to 115200 bit/s"))
+        << faults_of(driver);
+    EXPECT_THAT(emu.received_commands(), Contains("SS115200"));
+    EXPECT_GT(emu.counters().wrong_rate_bytes, 0u);
+  }
   // The device vanishes and a new pty appears behind the same link. The new pty is recognised
   // by the emulator's connection count, not by its path: once the driver has closed the old
   // slave, the kernel may hand the new pty the same number (the cause of this test's former

@@ -72,24 +72,58 @@ class UrgLibrary : public ::testing::TestWithParam<Case> {
     link_.emplace(std::move(*link));
   }
 
-  // urg_open → connect_urg_device (urg_sensor.c), for the baud rate the sensor is already at:
-  // "\n" + drain, QT (SCIP 1.1: "E" → drain, SCIP2.0, drain), then receive_parameter: PP.
+  // urg_open → connect_urg_device (urg_sensor.c): for each rate, requested one first, "\n" +
+  // drain, QT; SCIP 1.1 ("E"): drain, SCIP2.0, drain; then change_sensor_baudrate (SS) if the
+  // sensor answered at another rate than requested. On TCP the "rate" is a fake 115200.
+  // urg_library waits 140 ms for the QT reply at each rate; if no rate answers within that, the
+  // loop is run once more with 2 s per reply (a loaded CI machine), which changes nothing for
+  // the wrong rates: the emulator ignores bytes sent at a rate it is not at.
+  bool connect_urg_device(int requested, int timeout_ms) {
+    urgl::Link& l = *link_;
+    std::vector<int> rates = {19200, 57600, 115200, 250000, 500000, 750000};
+    std::iter_swap(rates.begin(), std::find(rates.begin(), rates.end(), requested));
+    for (const int rate : rates) {
+      if (GetParam().pty && !l.set_baud(rate)) continue;  // 250000, 750000: not termios rates
+      l.write("\n");                                      // clear_urg_communication_buffer
+      EXPECT_THAT(l.drain(urgl::kMaxTimeoutMs), ::testing::IsEmpty())
+          << "the emulator answers nothing to an empty line";
+      urgl::Response qt = urgl::scip_response(l, "QT\n", {0}, timeout_ms);
+      if (qt.ret <= 0) {  // no reply at this rate: QT, drain, next rate
+        l.write("QT\n");
+        l.drain(urgl::kMaxTimeoutMs);
+        continue;
+      }
+      answered_at_ = rate;
+      if (qt.lines.front() == "E") {
+        scip11_seen_ = true;
+        l.drain(urgl::kMaxTimeoutMs);
+        const urgl::Response sw = urgl::scip_response(l, "SCIP2.0\n", {0}, kReplyMs);
+        EXPECT_GT(sw.ret, 0) << sw.error;
+        l.drain(urgl::kMaxTimeoutMs);
+      } else {
+        EXPECT_THAT(qt.lines, ElementsAre("00P", "")) << "receive_buffer must read \"00P\"";
+      }
+      if (rate != requested) {  // change_sensor_baudrate
+        char ss[16];
+        std::snprintf(ss, sizeof ss, "SS%06d\n", requested);
+        const urgl::Response r = urgl::scip_response(l, ss, {0, 3, 4}, kReplyMs);
+        EXPECT_GT(r.ret, 0) << r.error;
+        EXPECT_TRUE(l.set_baud(requested));
+        l.drain(urgl::kMaxTimeoutMs);
+        usleep(150000);
+      }
+      return true;
+    }
+    return false;
+  }
+
   std::map<std::string, long> urg_open() {
     urgl::Link& l = *link_;
-    l.write("\n");
-    EXPECT_THAT(l.drain(urgl::kMaxTimeoutMs), ::testing::IsEmpty())
-        << "the emulator answers nothing to an empty line";
-    urgl::Response qt = urgl::scip_response(l, "QT\n", {0}, kReplyMs);
-    EXPECT_GT(qt.ret, 0) << qt.error;
-    if (model_.boots_in_scip11) {
-      EXPECT_THAT(qt.lines, ElementsAre("E", "")) << "urg_library's SCIP 1.1 detection";
-      l.drain(urgl::kMaxTimeoutMs);
-      const urgl::Response sw = urgl::scip_response(l, "SCIP2.0\n", {0}, kReplyMs);
-      EXPECT_GT(sw.ret, 0) << sw.error;
-      l.drain(urgl::kMaxTimeoutMs);
-    } else {
-      EXPECT_THAT(qt.lines, ElementsAre("00P", "")) << "receive_buffer must read \"00P\"";
+    const int requested = 115200;  // open_urg_sensor.c's default
+    if (!connect_urg_device(requested, urgl::kMaxTimeoutMs)) {
+      EXPECT_TRUE(connect_urg_device(requested, kReplyMs)) << "URG_NOT_DETECT_BAUDRATE_ERROR";
     }
+    EXPECT_EQ(scip11_seen_, model_.boots_in_scip11);
     const urgl::Response pp = urgl::scip_response(l, "PP\n", {0}, kReplyMs);
     EXPECT_GE(pp.ret, 10) << pp.error << " (receive_parameter needs PP_RESPONSE_LINES = 10)";
     std::map<std::string, long> params;
@@ -121,6 +155,8 @@ class UrgLibrary : public ::testing::TestWithParam<Case> {
   }
 
   EmulatedModel model_;
+  int answered_at_{0};  // [bit/s] the rate at which QT was answered
+  bool scip11_seen_{false};
   std::unique_ptr<ScipEmulator> emu_;
   std::optional<urgl::Link> link_;
 };
@@ -152,10 +188,23 @@ TEST_P(UrgLibrary, GetDistanceSample) {
   ASSERT_NE(qt, tail.end());
   EXPECT_THAT(std::vector<std::string>(qt, tail.end()), ElementsAre("QT", "00P", ""));
   EXPECT_EQ(link_->overlong, 0) << "a line longer than urg_library's 71-character buffer";
-  std::vector<std::string> expected_wire = {"", "QT"};
-  if (model_.boots_in_scip11) expected_wire.push_back("SCIP2.0");
-  expected_wire.insert(expected_wire.end(), {"PP", std::string(md, 15), "QT"});
-  EXPECT_EQ(emu_->received_commands(), expected_wire);
+  // What the emulator heard at its own rate (bytes at a wrong rate are ignored, not heard):
+  // the open sequence ends with QT [SCIP2.0] [SS115200], then PP, MD, QT. (Before it, a QT
+  // answered later than urg_library's 140 ms makes it try the next rate: a timing matter.)
+  std::vector<std::string> tail_expected = {"QT"};
+  if (model_.boots_in_scip11) tail_expected.push_back("SCIP2.0");
+  if (GetParam().pty && model_.serial_bit_rates) {
+    EXPECT_EQ(answered_at_, 19200) << "a URG-04LX boots at 19200 bit/s and hears nothing else";
+    EXPECT_GT(emu_->counters().wrong_rate_bytes, 0u);
+  }
+  if (answered_at_ != 115200) tail_expected.push_back("SS115200");
+  tail_expected.insert(tail_expected.end(), {"PP", std::string(md, 15), "QT"});
+  const auto heard = emu_->received_commands();
+  ASSERT_GE(heard.size(), tail_expected.size() + 1);
+  EXPECT_EQ(heard.front(), "") << "urg_library starts with an empty line";
+  EXPECT_EQ(
+      std::vector<std::string>(heard.end() - static_cast<long>(tail_expected.size()), heard.end()),
+      tail_expected);
 }
 
 // urg_stop_measurement: QT while scans stream, then receive_data until the QT reply (URG_STOP),
@@ -254,17 +303,23 @@ TEST_P(UrgLibrary, SyncTimeStampSample) {
   EXPECT_GT(urgl::scip_response(*link_, "TM2\n", {0}, kReplyMs).ret, 0);
 }
 
-// connect_urg_device on a serial line whose sensor answered at another rate than requested:
-// change_sensor_baudrate sends "SS<rate>" and accepts 00, 03 (already) and 04 (not this model).
+// change_sensor_baudrate's SS: accepts 00, 03 (already at that rate) and 04 (not this model).
 TEST_P(UrgLibrary, BaudRateChange) {
   urg_open();
-  const urgl::Response ss = urgl::scip_response(*link_, "SS115200\n", {0, 3, 4}, kReplyMs);
-  EXPECT_GT(ss.ret, 0) << ss.error;
-  const urgl::Response same = urgl::scip_response(*link_, "SS115200\n", {0, 3, 4}, kReplyMs);
-  EXPECT_GT(same.ret, 0) << same.error;
+  auto status = [](const char* code) { return std::string(code) + urgl::checksum(code); };
+  const urgl::Response ss = urgl::scip_response(*link_, "SS057600\n", {0, 3, 4}, kReplyMs);
+  ASSERT_GT(ss.ret, 0) << ss.error;
   if (model_.serial_bit_rates) {
-    EXPECT_THAT(same.lines, ElementsAre(std::string("03") + urgl::checksum("03"), ""));
+    EXPECT_EQ(ss.lines[0], status("00"));
+    ASSERT_TRUE(link_->set_baud(57600)) << "the host follows after the reply";
+  } else {
+    EXPECT_EQ(ss.lines[0], status("04")) << "no RS-232C on this model";
   }
+  const urgl::Response same = urgl::scip_response(*link_, "SS057600\n", {0, 3, 4}, kReplyMs);
+  ASSERT_GT(same.ret, 0) << same.error;
+  EXPECT_EQ(same.lines[0], status(model_.serial_bit_rates ? "03" : "04"));
+  // Still talking after the change: PP at the new rate.
+  EXPECT_GE(urgl::scip_response(*link_, "PP\n", {0}, kReplyMs).ret, 10);
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, UrgLibrary,

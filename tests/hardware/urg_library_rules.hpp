@@ -79,6 +79,31 @@ class Link {
     if (fd_ >= 0) ::close(fd_);
   }
 
+  /// connection_set_baudrate on a serial line (false on TCP or for a rate termios cannot set).
+  bool set_baud(int baud) {
+    speed_t s = 0;
+    switch (baud) {
+      case 19200:
+        s = B19200;
+        break;
+      case 57600:
+        s = B57600;
+        break;
+      case 115200:
+        s = B115200;
+        break;
+      case 500000:
+        s = B500000;
+        break;
+      default:
+        return false;
+    }
+    termios t{};
+    if (::tcgetattr(fd_, &t) != 0) return false;
+    ::cfsetspeed(&t, s);
+    return ::tcsetattr(fd_, TCSANOW, &t) == 0;
+  }
+
   bool write(std::string_view bytes) {
     return ::write(fd_, bytes.data(), bytes.size()) == static_cast<ssize_t>(bytes.size());
   }
