@@ -45,6 +45,7 @@ EmulatedModel EmulatedModel::utm_30lx() {
           "FIRM:1.1.3(safenav emulator)", "PROT:SCIP 2.0", "SERI:H0000002"};
   m.no_echo_code = 1;  // UTM-30LX: 1 = no object in range
   m.bit_rate_text = "USB Full Speed";
+  m.has_multi_echo = true;  // the -EW's multi-echo (urg_library's get_multiecho sample)
   return m;
 }
 

@@ -16,6 +16,7 @@ struct EmulatedModel {
   std::vector<std::string> vv;    ///< VEND/PROD/FIRM/PROT/SERI lines, without sums
   bool boots_in_scip11{false};    ///< URG-04LX (older firmware) starts in SCIP 1.1
   bool has_intensity{true};       ///< ME/GE supported
+  bool has_multi_echo{false};     ///< ND/NE/HD/HE supported (UTM-30LX-EW class)
   bool serial_bit_rates{false};   ///< SS accepted (RS-232C model)
   std::uint32_t no_echo_code{1};  ///< distance reported for "no object" (< DMIN)
   std::string bit_rate_text;      ///< II SBPS value

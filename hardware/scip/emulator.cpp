@@ -153,6 +153,11 @@ void ScipEmulator::set_faults(const EmulatorFaults& faults) {
   faults_ = faults;
 }
 
+void ScipEmulator::set_echo_source(EchoSource source) {
+  std::lock_guard lock(mutex_);
+  protocol_.set_echo_source(std::move(source));
+}
+
 void ScipEmulator::disconnect(double absent_for) {
   absent_for_ = absent_for > 0.0 ? absent_for : 0.0;  // NaN and negatives: no absence
   disconnect_requested_ = true;

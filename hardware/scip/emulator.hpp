@@ -60,6 +60,8 @@ class ScipEmulator {
   std::string endpoint() const;       ///< "tcp:127.0.0.1:PORT" or the pty path
 
   void set_faults(const EmulatorFaults& faults);
+  /// Further echoes per step for ND/NE/HD/HE (models with multi-echo); none by default.
+  void set_echo_source(EchoSource source);
   /// Drops the client (TCP), or closes the pty and creates a new one after `absent_for` [s]
   /// (like a USB unplug and replug: the link is removed meanwhile, then points at the new slave;
   /// the kernel may give the new pty the old pty's number, as udev gives a replugged sensor its

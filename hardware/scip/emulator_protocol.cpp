@@ -1,6 +1,7 @@
 #include "hardware/scip/emulator_protocol.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -193,11 +194,16 @@ void EmulatorProtocol::on_line(std::string_view line, double t, std::string& out
   if (sym == "MD" || sym == "MS" || sym == "ME" || sym == "GD" || sym == "GS" || sym == "GE") {
     return distance_command(line, t, out);
   }
+  if (sym == "ND" || sym == "NE" || sym == "HD" || sym == "HE") {
+    if (!model_.has_multi_echo) return reply(line, "0E", out);
+    return distance_command(line, t, out);
+  }
   reply(line, "0E", out);  // undefined command
 }
 
 void EmulatorProtocol::distance_command(std::string_view line, double t, std::string& out) {
-  const bool continuous = line[0] == 'M';
+  const bool continuous = line[0] == 'M' || line[0] == 'N';
+  const bool multi_echo = line[0] == 'N' || line[0] == 'H';
   const char enc = line[1];
   if (enc == 'E' && !model_.has_intensity) return reply(line, "0E", out);
   const std::size_t semi = line.find(';');
@@ -234,13 +240,14 @@ void EmulatorProtocol::distance_command(std::string_view line, double t, std::st
     // A single scan: the sweep that most recently completed.
     const double period = model_.pp.scan_period();
     const double start = std::floor((t - timer_zero_) / period) * period + timer_zero_ - period;
-    append_scan({}, r, start, out);
+    append_scan({}, r, multi_echo, start, out);
     return;
   }
   reply(line, "00", out);
   laser_on_ = true;  // MD/MS switch the laser on by themselves (SPEC p.10)
   Stream s;
   s.request = r;
+  s.multi_echo = multi_echo;
   s.echo_head = std::string(body.substr(0, 13));
   s.tag = semi == std::string_view::npos ? "" : std::string(line.substr(semi));
   s.remaining = r.scans;
@@ -249,8 +256,8 @@ void EmulatorProtocol::distance_command(std::string_view line, double t, std::st
   stream_ = std::move(s);
 }
 
-void EmulatorProtocol::append_scan(std::string_view echo, const DistanceRequest& r, double t_start,
-                                   std::string& out) {
+void EmulatorProtocol::append_scan(std::string_view echo, const DistanceRequest& r, bool multi_echo,
+                                   double t_start, std::string& out) {
   if (!echo.empty()) {
     out.append(echo.data(), echo.size());
     out += "\n99b\n";
@@ -287,6 +294,21 @@ void EmulatorProtocol::append_scan(std::string_view echo, const DistanceRequest&
       encode_to(std::min(best_intensity, 262143u), 3, buf);
       data_.append(buf, 3);
     }
+    if (multi_echo && echo_source_) {
+      // Further echoes of the cluster's first step, each behind '&' (urg_library
+      // receive_length_data); a cluster of several steps reports only its first step's.
+      std::array<std::uint32_t, 2> mm{}, in{};
+      const int n = std::clamp(echo_source_(t_start, first, mm, in), 0, 2);
+      for (int k = 0; k < n; ++k) {
+        data_.push_back('&');
+        encode_to(std::min(mm[static_cast<std::size_t>(k)], cap), width, buf);
+        data_.append(buf, static_cast<std::size_t>(width));
+        if (r.encoding == DataEncoding::E) {
+          encode_to(std::min(in[static_cast<std::size_t>(k)], 262143u), 3, buf);
+          data_.append(buf, 3);
+        }
+      }
+    }
   }
   for (std::size_t i = 0; i < data_.size(); i += 64) {
     put_line(std::string_view(data_).substr(i, 64), out);
@@ -306,7 +328,7 @@ std::optional<double> EmulatorProtocol::poll(double t, std::string& out) {
     echo += static_cast<char>('0' + remaining_field / 10);
     echo += static_cast<char>('0' + remaining_field % 10);
     echo += s.tag;
-    append_scan(echo, s.request, s.next_start, out);
+    append_scan(echo, s.request, s.multi_echo, s.next_start, out);
     s.next_start += period * (s.request.scan_interval + 1);
     if (s.request.scans > 0 && s.remaining <= 0) {
       stream_.reset();

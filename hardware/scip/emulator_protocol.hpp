@@ -20,6 +20,11 @@ namespace safenav::hardware::scip {
 using ScanSource = std::function<void(double t, std::span<std::uint32_t> mm_per_step,
                                       std::span<std::uint32_t> intensity_per_step)>;
 
+/// Echoes of `step` at time t behind its first one (for ND/NE/HD/HE): writes up to 2 distances
+/// [mm] and intensities, returns how many. Without one, every step has a single echo.
+using EchoSource = std::function<int(double t, int step, std::span<std::uint32_t, 2> mm,
+                                     std::span<std::uint32_t, 2> intensity)>;
+
 class EmulatorProtocol {
  public:
   /// timer_offset_ms: the sensor's 24-bit timer reads this at t = 0 (tests use it to wrap).
@@ -31,6 +36,7 @@ class EmulatorProtocol {
   std::optional<double> poll(double t, std::string& out);
   /// Power cycle: laser off, streaming stopped, SCIP 1.1 again if the model boots in it.
   void power_cycle(double t);
+  void set_echo_source(EchoSource source) { echo_source_ = std::move(source); }
 
   const EmulatedModel& model() const { return model_; }
   bool laser_on() const { return laser_on_; }
@@ -45,6 +51,7 @@ class EmulatorProtocol {
     DistanceRequest request;
     std::string echo_head;  // echo without the last two digits (and without tag)
     std::string tag;
+    bool multi_echo{false};  // ND/NE
     int remaining{0};        // scans still to send when request.scans > 0
     double next_start{0.0};  // [s] start of the next transmitted scan
   };
@@ -52,12 +59,13 @@ class EmulatorProtocol {
   void info_reply(std::string_view echo, const std::vector<std::string>& lines,
                   std::string& out) const;
   void distance_command(std::string_view line, double t, std::string& out);
-  void append_scan(std::string_view echo, const DistanceRequest& r, double t_start,
+  void append_scan(std::string_view echo, const DistanceRequest& r, bool multi_echo, double t_start,
                    std::string& out);
   std::vector<std::string> ii_lines(double t) const;
 
   EmulatedModel model_;
   ScanSource source_;
+  EchoSource echo_source_;
   std::uint32_t timer_offset_ms_;
   double timer_zero_{0.0};  // [s] t at which the timer read timer_offset_ms_
   bool scip2_{true};

@@ -66,6 +66,16 @@ class UrgLibrary : public ::testing::TestWithParam<Case> {
               .string();
     }
     emu_ = std::make_unique<ScipEmulator>(model_, source_for(model_), ec);
+    // Multi-echo: every 7th step sees one more surface, every 21st two more (e.g. glass, rain).
+    emu_->set_echo_source([](double, int step, std::span<std::uint32_t, 2> mm,
+                             std::span<std::uint32_t, 2> intensity) {
+      const int n = step % 21 == 0 ? 2 : step % 7 == 0 ? 1 : 0;
+      for (int k = 0; k < n; ++k) {
+        mm[static_cast<std::size_t>(k)] = static_cast<std::uint32_t>(5000 + 1000 * k + step);
+        intensity[static_cast<std::size_t>(k)] = static_cast<std::uint32_t>(50 + k);
+      }
+      return n;
+    });
     emu_->start();
     auto link = GetParam().pty ? urgl::Link::tty(ec.pty_link) : urgl::Link::tcp(emu_->port());
     ASSERT_TRUE(link) << "cannot reach the emulator";
@@ -260,6 +270,56 @@ TEST_P(UrgLibrary, GetDistanceIntensitySample) {
   }
   expect_scan(d, p["AMIN:"], p["AMAX:"], true);
   expect_scan(urgl::receive_data(*link_, false, urg_timeout(p)), p["AMIN:"], p["AMAX:"], true);
+}
+
+// samples/c/get_multiecho.c / get_multiecho_intensity.c: "ND…01000" / "NE…01000"; a step's
+// further echoes follow it, each behind '&' (receive_length_data), at most URG_MAX_ECHO = 3.
+// urg_node's probe (isMultiEchoSupported) is one "HD" scan after BM. Models without multi-echo
+// answer 0E, which urg_library reports as URG_INVALID_RESPONSE and urg_node as "not supported".
+TEST_P(UrgLibrary, GetMultiEchoSamples) {
+  auto p = urg_open();
+  for (const char* cmd : {"ND", "NE"}) {
+    const bool intensity = cmd[1] == 'E';
+    char nd[32];
+    std::snprintf(nd, sizeof nd, "%s%04ld%04ld01000\n", cmd, p["AMIN:"], p["AMAX:"]);
+    ASSERT_TRUE(link_->write(nd));
+    const urgl::Data d = urgl::receive_data(*link_, false, urg_timeout(p));
+    if (!model_.has_multi_echo || (intensity && !model_.has_intensity)) {
+      EXPECT_THAT(d.error, HasSubstr("URG_INVALID_RESPONSE")) << cmd;
+      link_->write("QT\n");  // ignore_receive_data_with_qt, as urg_library does on an error
+      link_->drain(urgl::kMaxTimeoutMs);
+      continue;
+    }
+    ASSERT_TRUE(d.error.empty()) << cmd << ": " << d.error;
+    ASSERT_EQ(static_cast<long>(d.echoes.size()), p["AMAX:"] - p["AMIN:"] + 1) << cmd;
+    for (long s = p["AMIN:"]; s <= p["AMAX:"]; ++s) {
+      const auto& e = d.echoes[static_cast<std::size_t>(s - p["AMIN:"])];
+      const std::size_t extra = s % 21 == 0 ? 2 : s % 7 == 0 ? 1 : 0;
+      ASSERT_EQ(e.size(), 1 + extra) << cmd << " step " << s;
+      EXPECT_EQ(e[0], expected_mm(static_cast<int>(s), model_));
+      for (std::size_t k = 0; k < extra; ++k) {
+        EXPECT_EQ(e[1 + k], 5000 + 1000 * static_cast<long>(k) + s);
+        if (intensity) {
+          EXPECT_EQ(d.echo_intensities[static_cast<std::size_t>(s - p["AMIN:"])][1 + k],
+                    50 + static_cast<long>(k));
+        }
+      }
+    }
+    link_->write("QT\n");
+    link_->drain(urgl::kMaxTimeoutMs);
+  }
+  EXPECT_GT(urgl::scip_response(*link_, "BM\n", {0, 2}, kReplyMs).ret, 0);
+  char hd[32];
+  std::snprintf(hd, sizeof hd, "HD%04ld%04ld01\n", p["AMIN:"], p["AMAX:"]);
+  ASSERT_TRUE(link_->write(hd));
+  const urgl::Data one = urgl::receive_data(*link_, true, urg_timeout(p));
+  if (model_.has_multi_echo) {
+    ASSERT_TRUE(one.error.empty()) << one.error;
+    EXPECT_EQ(static_cast<long>(one.echoes.size()), p["AMAX:"] - p["AMIN:"] + 1);
+  } else {
+    EXPECT_THAT(one.error, HasSubstr("URG_INVALID_RESPONSE"));
+  }
+  EXPECT_EQ(link_->overlong, 0);
 }
 
 // samples/c/sensor_parameter.c: VV (urg_sensor_product_type/serial_id/firmware_version need

@@ -216,6 +216,8 @@ inline Response scip_response(Link& link, const std::string& command,
 /// with E), its timestamp, or `error`; `stop` for the QT reply.
 struct Data {
   std::vector<long> values;
+  std::vector<std::vector<long>> echoes;  ///< ND/NE/HD/HE: per step, the distance of each echo
+  std::vector<std::vector<long>> echo_intensities;  ///< NE/HE: per step, each echo's intensity
   long timestamp{-1};
   bool stop{false};
   std::string echo;
@@ -234,6 +236,7 @@ inline Data receive_data(Link& link, bool single_scan, int timeout_ms) {
   const bool g = buf.size() == 12 && (buf[0] == 'G' || buf[0] == 'H');
   const bool m = buf.size() == 15 && (buf[0] == 'M' || buf[0] == 'N');
   const bool intensity = (g || m) && buf[1] == 'E';
+  const bool multi = (g || m) && (buf[0] == 'H' || buf[0] == 'N');
   const int each = (g || m) && buf[1] == 'S' ? 2 : 3;
   const long first = (g || m) ? std::strtol(buf.substr(2, 4).c_str(), nullptr, 10) : 0;
   const long last = (g || m) ? std::strtol(buf.substr(6, 4).c_str(), nullptr, 10) : -1;
@@ -276,13 +279,34 @@ inline Data receive_data(Link& link, bool single_scan, int timeout_ms) {
       }
       pending.append(body);
     }
-    while (pending.size() >= step_chars) {
+    for (;;) {
+      if (multi && !pending.empty() && pending[0] == '&') {  // a further echo of the last step
+        if (pending.size() < 1 + step_chars) break;
+        if (d.echoes.empty()) {
+          d.error = "URG_RECEIVE_ERROR: '&' before the first step";
+          return d;
+        }
+        d.echoes.back().push_back(decode(std::string_view(pending).substr(1, each)));
+        if (intensity) {
+          d.echo_intensities.back().push_back(
+              decode(std::string_view(pending).substr(1 + each, each)));
+        }
+        pending.erase(0, 1 + step_chars);
+        continue;
+      }
+      if (pending.size() < step_chars) break;
       if (steps > last - first) {
         d.error = "URG_RECEIVE_ERROR: more steps than requested";
         return d;
       }
-      d.values.push_back(decode(std::string_view(pending).substr(0, each)));
-      if (intensity) d.values.push_back(decode(std::string_view(pending).substr(each, each)));
+      const long mm = decode(std::string_view(pending).substr(0, each));
+      d.values.push_back(mm);
+      if (multi) d.echoes.push_back({mm});
+      if (intensity) {
+        const long in = decode(std::string_view(pending).substr(each, each));
+        d.values.push_back(in);
+        if (multi) d.echo_intensities.push_back({in});
+      }
       pending.erase(0, step_chars);
       ++steps;
     }
