@@ -139,7 +139,9 @@ TEST(RmpDriverConfig, ScalesGainLimitAndLockoutReachTheBase) {
   EXPECT_DOUBLE_EQ(snap.turn_scale, 0.25);
   EXPECT_DOUBLE_EQ(snap.current_limit_scale, 0.5);
   EXPECT_EQ(snap.gain, GainSchedule::Heavy);
-  EXPECT_EQ(l.driver->diagnostics().configs_sent, 6u);
+  // The base can apply the last frame before the driver's I/O thread publishes its counters.
+  EXPECT_TRUE(eventually([&] { return l.driver->diagnostics().configs_sent == 6u; }))
+      << l.driver->diagnostics().configs_sent;
   // The velocity scale takes effect on motion.
   l.drive({1.0, 0.0}, 2.0);
   EXPECT_NEAR(l.emulator->snapshot().velocity.v, 0.5, 0.01);
