@@ -374,8 +374,11 @@ void ScipEmulator::run() {
       fds[n++] = {client_fd_, static_cast<short>(POLLIN | (tx_.empty() ? 0 : POLLOUT)), 0};
     }
     int timeout_ms = 100;
-    if (reopen_at_ >= 0.0) due = due ? std::min(*due, reopen_at_) : reopen_at_;
-    if (due) timeout_ms = std::clamp(static_cast<int>(std::ceil((*due - now()) * 1000.0)), 0, 100);
+    // An unplugged pty waiting for replug() has reopen_at_ = +inf: nothing to wake up for.
+    if (reopen_at_ >= 0.0 && std::isfinite(reopen_at_))
+      due = due ? std::min(*due, reopen_at_) : reopen_at_;
+    if (due)
+      timeout_ms = static_cast<int>(std::clamp(std::ceil((*due - now()) * 1000.0), 0.0, 100.0));
     if (::poll(fds, n, timeout_ms) < 0 && errno != EINTR) break;
     if (fds[0].revents & POLLIN) {
       while (::read(wake_[0], buf, sizeof buf) > 0) {
