@@ -9,6 +9,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -152,9 +153,21 @@ void ScipEmulator::set_faults(const EmulatorFaults& faults) {
   faults_ = faults;
 }
 
-void ScipEmulator::disconnect() {
+void ScipEmulator::set_echo_source(EchoSource source) {
+  std::lock_guard lock(mutex_);
+  protocol_.set_echo_source(std::move(source));
+}
+
+void ScipEmulator::disconnect(double absent_for) {
+  absent_for_ = absent_for > 0.0 ? absent_for : 0.0;  // NaN and negatives: no absence
   disconnect_requested_ = true;
   const char c = 'd';
+  [[maybe_unused]] auto n = ::write(wake_[1], &c, 1);
+}
+
+void ScipEmulator::replug() {
+  replug_requested_ = true;
+  const char c = 'r';
   [[maybe_unused]] auto n = ::write(wake_[1], &c, 1);
 }
 
@@ -190,7 +203,49 @@ void ScipEmulator::stop() {
   thread_.join();
 }
 
+namespace {
+
+/// The termios speed as a number [bit/s]; 0 for rates SCIP sensors do not use.
+int speed_of(speed_t s) {
+  switch (s) {
+    case B9600:
+      return 9600;
+    case B19200:
+      return 19200;
+    case B38400:
+      return 38400;
+    case B57600:
+      return 57600;
+    case B115200:
+      return 115200;
+    case B230400:
+      return 230400;
+    case B500000:
+      return 500000;
+    default:
+      return 0;
+  }
+}
+
+}  // namespace
+
+bool ScipEmulator::line_rate_matches() {
+  if (config_.transport != EmulatorConfig::Transport::Pty || pty_slave_fd_ < 0) return true;
+  if (!protocol_.model().serial_bit_rates) return true;  // USB-only models ignore the rate
+  termios tio{};
+  if (::tcgetattr(pty_slave_fd_, &tio) != 0) return true;
+  return speed_of(::cfgetospeed(&tio)) == protocol_.bit_rate();
+}
+
 void ScipEmulator::handle_input(const char* data, std::size_t n, double t) {
+  {
+    std::lock_guard lock(mutex_);
+    if (!line_rate_matches()) {
+      counters_.wrong_rate_bytes += n;
+      rx_line_.clear();
+      return;
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const char c = data[i];
     if (c == '\n' || c == '\r') {
@@ -276,11 +331,20 @@ void ScipEmulator::run() {
       }
       close_client();
       if (config_.transport == EmulatorConfig::Transport::Pty) {
-        try {
-          open_pty();
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "safenav_scip_emulator: %s\n", e.what());
+        reopen_at_ = now() + absent_for_.load();
+        if (absent_for_.load() > 0.0 && !config_.pty_link.empty()) {
+          std::error_code ec;  // unplugged: the device node is gone until it comes back
+          std::filesystem::remove(config_.pty_link, ec);
         }
+      }
+    }
+    if (replug_requested_.exchange(false) && reopen_at_ >= 0.0) reopen_at_ = now();
+    if (reopen_at_ >= 0.0 && now() >= reopen_at_) {
+      reopen_at_ = -1.0;
+      try {
+        open_pty();
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "safenav_scip_emulator: %s\n", e.what());
       }
     }
     if (power_cycle_requested_.exchange(false)) {
@@ -310,7 +374,11 @@ void ScipEmulator::run() {
       fds[n++] = {client_fd_, static_cast<short>(POLLIN | (tx_.empty() ? 0 : POLLOUT)), 0};
     }
     int timeout_ms = 100;
-    if (due) timeout_ms = std::clamp(static_cast<int>(std::ceil((*due - now()) * 1000.0)), 0, 100);
+    // An unplugged pty waiting for replug() has reopen_at_ = +inf: nothing to wake up for.
+    if (reopen_at_ >= 0.0 && std::isfinite(reopen_at_))
+      due = due ? std::min(*due, reopen_at_) : reopen_at_;
+    if (due)
+      timeout_ms = static_cast<int>(std::clamp(std::ceil((*due - now()) * 1000.0), 0.0, 100.0));
     if (::poll(fds, n, timeout_ms) < 0 && errno != EINTR) break;
     if (fds[0].revents & POLLIN) {
       while (::read(wake_[0], buf, sizeof buf) > 0) {

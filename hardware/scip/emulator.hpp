@@ -39,6 +39,9 @@ struct EmulatorCounters {
   std::uint64_t dropped_lines{0};
   std::uint64_t corrupted_lines{0};
   std::uint64_t partial_lines{0};
+  /// Bytes ignored because the pty's bit rate (set by the client) was not the sensor's (RS-232C
+  /// model only): a UART at the wrong rate receives garbage, so the sensor answers nothing.
+  std::uint64_t wrong_rate_bytes{0};
 };
 
 class ScipEmulator {
@@ -57,8 +60,16 @@ class ScipEmulator {
   std::string endpoint() const;       ///< "tcp:127.0.0.1:PORT" or the pty path
 
   void set_faults(const EmulatorFaults& faults);
-  /// Drops the client (TCP) or closes and recreates the pty (new slave path, link updated).
-  void disconnect();
+  /// Further echoes per step for ND/NE/HD/HE (models with multi-echo); none by default.
+  void set_echo_source(EchoSource source);
+  /// Drops the client (TCP), or closes the pty and creates a new one after `absent_for` [s]
+  /// (like a USB unplug and replug: the link is removed meanwhile, then points at the new slave;
+  /// the kernel may give the new pty the old pty's number, as udev gives a replugged sensor its
+  /// old /dev/ttyACMn). Watch counters().connections, not the path, to see the new device.
+  /// `absent_for` = +infinity keeps the device unplugged until replug().
+  void disconnect(double absent_for = 0.0);
+  /// Ends the absence of a pty unplugged by disconnect() now.
+  void replug();
   /// Power-cycles the emulated sensor (URG-04LX falls back to SCIP 1.1).
   void power_cycle();
   EmulatorCounters counters() const;
@@ -70,6 +81,7 @@ class ScipEmulator {
   void open_pty();
   void close_client();
   void handle_input(const char* data, std::size_t n, double t);
+  bool line_rate_matches();  // with mutex_ held
   void send(const std::string& bytes);
   void flush();
   double now() const;
@@ -94,6 +106,9 @@ class ScipEmulator {
   int wake_[2]{-1, -1};
   std::atomic<bool> stop_{false};
   std::atomic<bool> disconnect_requested_{false};
+  std::atomic<double> absent_for_{0.0};  // [s] of the pending disconnect
+  std::atomic<bool> replug_requested_{false};
+  double reopen_at_{-1.0};  // [s] emulator time of the pty's return; < 0: none
   std::atomic<bool> power_cycle_requested_{false};
   std::thread thread_;
   double t0_{0.0};

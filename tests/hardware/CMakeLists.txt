@@ -7,6 +7,7 @@ add_executable(rmp_tests
   rmp_device_emulator_test.cpp
   rmp_driver_test.cpp
   rmp_fault_test.cpp
+  rmp_libsegwayrmp_test.cpp
   rmp_model_test.cpp
   rmp_serial_pty_test.cpp
   rmp_transport_test.cpp
@@ -47,6 +48,7 @@ add_executable(scip_driver_tests
   scip_driver_test.cpp
   scip_emulator_test.cpp
   scip_sim_pipeline_test.cpp
+  scip_urg_library_test.cpp
 )
 target_link_libraries(scip_driver_tests PRIVATE safenav_hardware GTest::gtest_main GTest::gmock)
 gtest_discover_tests(scip_driver_tests TEST_PREFIX "hardware.scip." PROPERTIES LABELS hardware
