@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stop_token>
 #include <utility>
 #include <vector>
@@ -61,6 +62,10 @@ struct RoadmapPlanner::Impl {
 
   void build(std::stop_token stop);
   PlanResult plan(Pose2 start, Pose2 goal, std::stop_token stop) const;
+  /// For a start inside the band robot_radius + z_safe .. required clearance: the nearest
+  /// route-valid cell centre reachable by a short straight step that does not approach any
+  /// obstacle; nothing for any other start.
+  std::optional<Point2> escape_from_band(Pose2 start) const;
 
   using clock = std::chrono::steady_clock;
   /// (milestone, length [m]) links of the start or the goal into the roadmap.

@@ -148,6 +148,47 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
   return SearchStatus::Found;
 }
 
+std::optional<Point2> RoadmapPlanner::Impl::escape_from_band(Pose2 start) const {
+  if (!std::isfinite(start.x) || !std::isfinite(start.y)) return std::nullopt;
+  const GridFrame& frame = space->frame();
+  int col = 0, row = 0;
+  if (!frame.world_to_cell(start.x, start.y, &col, &row)) return std::nullopt;
+  if (clearance->state_at(col, row) != CellState::Free) return std::nullopt;
+  const double here = clearance->clearance(start.x, start.y);
+  const double need = config.required_clearance();
+  // Only the band between the controller's clearance and the route's: a start closer than
+  // robot_radius + z_safe is a real fault, not a planning matter.
+  if (!(here >= config.robot_radius + config.z_safe - frame.resolution)) return std::nullopt;
+  const double reach = need - here + 2.0 * frame.resolution;
+  const int cells = static_cast<int>(std::ceil(reach / frame.resolution));
+  const Point2 s{start.x, start.y};
+  std::optional<Point2> best;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (int dr = -cells; dr <= cells; ++dr) {
+    for (int dc = -cells; dc <= cells; ++dc) {
+      const int c = col + dc, r = row + dr;
+      if (!frame.contains(c, r) || !space->valid_cell(c, r)) continue;
+      const Point2 p = frame.grid_to_world(c + 0.5, r + 0.5);
+      const double d = distance(s, p);
+      if (d > reach || d >= best_d) continue;
+      // The step must not approach an obstacle: clearance along it stays at the start's
+      // (within a cell's discretisation of the field).
+      bool keeps = true;
+      const int samples = 1 + static_cast<int>(std::ceil(d / (0.25 * frame.resolution)));
+      for (int k = 1; keeps && k <= samples; ++k) {
+        const double f = static_cast<double>(k) / samples;
+        const double x = s.x + f * (p.x - s.x), y = s.y + f * (p.y - s.y);
+        keeps = clearance->clearance(x, y) >= here - 0.5 * frame.resolution;
+      }
+      if (keeps) {
+        best = p;
+        best_d = d;
+      }
+    }
+  }
+  return best;
+}
+
 PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token stop) const {
   const auto t0 = clock::now();
   const auto deadline = t0 + std::chrono::duration_cast<clock::duration>(
@@ -189,13 +230,21 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
                clearance->clearance_at(col, row), need, config.robot_radius, config.z_safe,
                config.margin);
   };
-  if (auto why = invalid_reason(start, "start")) return finish(PlanStatus::InvalidStart, *why);
+  // The controller keeps robot_radius + z_safe from obstacles, the route wants + margin more:
+  // a robot that has just avoided something may stand in that band. Plan from the nearest
+  // route-valid point a short straight step away that does not approach any obstacle, rather
+  // than refusing to replan exactly when replanning is needed.
+  std::optional<Point2> escape;
+  if (auto why = invalid_reason(start, "start")) {
+    escape = escape_from_band(start);
+    if (!escape) return finish(PlanStatus::InvalidStart, *why);
+  }
   if (auto why = invalid_reason(goal, "goal")) return finish(PlanStatus::InvalidGoal, *why);
   if (!std::isfinite(goal.yaw))
     return finish(PlanStatus::InvalidGoal, "goal heading is not finite");
   if (stop.stop_requested()) return finish(PlanStatus::Cancelled, "route request cancelled");
 
-  const Point2 s{start.x, start.y};
+  const Point2 s = escape ? *escape : Point2{start.x, start.y};
   const Point2 g{goal.x, goal.y};
   if (space->component(s.x, s.y) != space->component(g.x, g.y)) {
     return finish(PlanStatus::Unreachable,
@@ -320,6 +369,8 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
     }
     if (shorter_ok) route = std::move(shorter);
   }
+
+  if (escape) route.insert(route.begin(), Point2{start.x, start.y});
 
   // Headings: each waypoint faces the next one; the last is the goal pose itself.
   std::vector<Point2> pts;

@@ -281,6 +281,35 @@ TEST(RoadmapPlanner, InvalidStartAndGoalSayWhy) {
   EXPECT_EQ(planner.plan(ok, {4.0, 3.0, NAN}).status, PlanStatus::InvalidGoal);
 }
 
+TEST(RoadmapPlanner, StartInsideTheRouteMarginStepsStraightAwayFromTheObstacle) {
+  // The controller keeps robot_radius + z_safe = 0.30 m, the route wants 0.33 m: a robot
+  // 0.31 m from the room's wall (x = 12.05) must still get a route, starting where it stands.
+  const OccupancyMap map = closed_room_map();
+  const RoadmapPlanner planner(map, test_config());
+  const Oracle oracle(map, planner.config().required_clearance());
+  const Pose2 start{12.36, 5.0, 0.0}, goal{17.0, 7.0, 1.0};
+  ASSERT_FALSE(oracle.free_point(start.x, start.y));  // inside the band: not route-valid itself
+  const PlanResult res = planner.plan(start, goal);
+  ASSERT_EQ(res.status, PlanStatus::Exact) << res.message;
+  ASSERT_GE(res.waypoints.size(), 3u);
+  EXPECT_DOUBLE_EQ(res.waypoints[0].x, start.x);
+  EXPECT_DOUBLE_EQ(res.waypoints[0].y, start.y);
+  // The first step is short and leads away from the wall, onto route-valid ground...
+  const Pose2 step = res.waypoints[1];
+  EXPECT_LE(std::hypot(step.x - start.x, step.y - start.y), 0.25);
+  EXPECT_GT(step.x, start.x);
+  EXPECT_TRUE(oracle.free_point(step.x, step.y));
+  // ... from where the route is valid by the independent oracle.
+  for (std::size_t i = 2; i < res.waypoints.size(); ++i) {
+    Point2 bad{};
+    const Pose2 a = res.waypoints[i - 1], b = res.waypoints[i];
+    EXPECT_TRUE(oracle.free_segment({a.x, a.y}, {b.x, b.y}, &bad))
+        << "segment " << i << " blocked at (" << bad.x << ", " << bad.y << ")";
+  }
+  // Closer than robot_radius + z_safe is a fault, not a planning matter.
+  EXPECT_EQ(planner.plan({12.2, 5.0, 0.0}, goal).status, PlanStatus::InvalidStart);
+}
+
 TEST(RoadmapPlanner, ConfigErrorsNameTheField) {
   const OccupancyMap map = closed_room_map();
   PlannerConfig c = test_config();
