@@ -223,7 +223,11 @@ void WsServer::Impl::send(WsSession* s, std::string message) {
 }
 
 void WsServer::Impl::broadcast(const std::string& message) {
-  for (WsSession* s : sessions) send(s, message);
+  // Events name people and places ("alice took control"): a stranger learns nothing before auth.
+  for (WsSession* s : sessions) {
+    if (access != nullptr && !access->may_watch(s->info)) continue;
+    send(s, message);
+  }
 }
 
 void WsServer::Impl::on_wake() {

@@ -334,6 +334,19 @@ class TokensAndRoles(unittest.TestCase):
         self.assertEqual(c.request({"op": "release"})["type"], "ack")
         self.assertEqual(c.request({"op": "lease_release"})["type"], "ack")
 
+    def test_a_stranger_receives_no_events(self):
+        stranger = self.connect()
+        alice = self.connect()
+        self.assertEqual(alice.request({"op": "auth", "token": self.tokens["alice"]})["type"], "ack")
+        self.assertEqual(alice.request({"op": "lease_acquire"})["type"], "ack")
+        self.assertEqual(alice.request({"op": "lease_release"})["type"], "ack")
+        # The events name alice: her own session gets them, the unauthenticated one must not.
+        alice.next_of("event", timeout=5, where=lambda m: "alice" in m["message"])
+        time.sleep(1.0)
+        with stranger.lock:
+            leaked = [m for m in stranger.messages if m.get("type") == "event"]
+        self.assertEqual(leaked, [])
+
     def test_viewer_may_watch_but_not_drive_or_tune(self):
         c = self.connect()
         self.assertEqual(c.request({"op": "auth", "token": self.tokens["wall"]})["type"], "ack")
