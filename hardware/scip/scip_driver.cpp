@@ -496,6 +496,13 @@ std::optional<LaserScan> ScipDriver::latest_scan() const {
   return latest_;
 }
 
+bool ScipDriver::copy_latest_scan(LaserScan* out) const {
+  std::lock_guard lock(mutex_);
+  if (!latest_) return false;
+  *out = *latest_;  // copy assignment reuses out->ranges' capacity: no allocation per cycle
+  return true;
+}
+
 ScannerStatus ScipDriver::status() const {
   std::lock_guard lock(mutex_);
   ScannerStatus s;

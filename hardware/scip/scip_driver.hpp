@@ -65,6 +65,7 @@ class ScipDriver final : public RangeScanner {
   ScipDriver& operator=(const ScipDriver&) = delete;
 
   std::optional<LaserScan> latest_scan() const override;
+  bool copy_latest_scan(LaserScan* out) const override;
   ScannerStatus status() const override;
 
   ScipDriverCounters counters() const;

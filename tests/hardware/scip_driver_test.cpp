@@ -100,6 +100,15 @@ TEST_P(ScipDriverModels, StreamsOverTcp) {
   })) << faults_of(driver);
   const LaserScan scan = *driver.latest_scan();
   expect_scan_matches_model(scan, model);
+  // The control loop's copy: into a buffer it owns, reusing that buffer's storage.
+  LaserScan copy;
+  copy.ranges.reserve(4096);
+  const float* storage = copy.ranges.data();
+  ASSERT_TRUE(driver.copy_latest_scan(&copy));
+  EXPECT_GE(copy.sequence, scan.sequence);
+  EXPECT_EQ(copy.ranges.size(), scan.ranges.size());
+  EXPECT_EQ(copy.ranges.data(), storage);
+  expect_scan_matches_model(copy, model);
   EXPECT_EQ(driver.status().link, LinkState::Ok) << faults_of(driver);
   EXPECT_EQ(driver.status().model, model.pp.model);
   ASSERT_TRUE(driver.parameters());
