@@ -291,19 +291,29 @@ Reply AccessGate::handle(const Command& cmd, SessionInfo* session) {
   } else if (is_session_op(cmd.op)) {
     reply = run_session_op(cmd, session);
   } else {
-    if (cmd.op == Op::SetParams) {
-      const json all = runtime_.params_message()["values"];
-      old_value = json::object();
-      for (const auto& item : cmd.values.items()) {
-        if (all.contains(item.key())) old_value[item.key()] = all[item.key()];
-      }
-    }
+    old_value = value_before(cmd);
     reply = execute_checked(cmd, *session);
   }
   if (took_control && reply.ok) reply.result["control"] = "acquired";
   audit(*session, cmd, reply, old_value);
   prune_request(Clock::now());
   return reply;
+}
+
+json AccessGate::value_before(const Command& cmd) const {
+  if (cmd.op == Op::SetParams) {
+    const json all = runtime_.params_message()["values"];
+    json old = json::object();
+    for (const auto& item : cmd.values.items()) {
+      if (all.contains(item.key())) old[item.key()] = all[item.key()];
+    }
+    return old;
+  }
+  if (cmd.op == Op::LoadMap) {
+    const json map = runtime_.map_message();
+    return {{"map", map["source"]}, {"version", map["version"]}};
+  }
+  return nullptr;
 }
 
 Reply AccessGate::execute_checked(const Command& cmd, const SessionInfo& session) {
@@ -464,13 +474,7 @@ Reply AccessGate::handle_http(const Command& cmd, const SessionInfo& request,
   } else if (is_session_op(cmd.op)) {
     reply = Reply::refused(ErrorCode::NotAllowed, "use the WebSocket API for sessions and control");
   } else {
-    if (cmd.op == Op::SetParams) {
-      const json all = runtime_.params_message()["values"];
-      old_value = json::object();
-      for (const auto& item : cmd.values.items()) {
-        if (all.contains(item.key())) old_value[item.key()] = all[item.key()];
-      }
-    }
+    old_value = value_before(cmd);
     reply = execute_checked(cmd, request);
   }
   audit(request, cmd, reply, old_value);

@@ -91,6 +91,8 @@ class AccessGate {
   /// Drops a request that lapsed, was granted, or has nobody left to ask.
   void prune_request(Clock::time_point now);
   void refresh_operator(std::string_view session);
+  /// What a command is about to change, for the audit record's old value (null: nothing).
+  nlohmann::json value_before(const Command& cmd) const;
   Reply execute_checked(const Command& cmd, const SessionInfo& session);
   void stop_robot(const std::string& why);
   void event(std::string_view level, const std::string& message);

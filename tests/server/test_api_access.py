@@ -401,6 +401,29 @@ class TokensAndRoles(unittest.TestCase):
         for r in records:
             self.assertNotIn(self.tokens["alice"], json.dumps(r))
 
+    def test_audit_of_a_map_change_names_the_map_it_would_replace(self):
+        c = self.connect()
+        self.assertEqual(c.request({"op": "auth", "token": self.tokens["alice"]})["type"], "ack")
+        c.request({"op": "load_map", "path": "no_such_map.yaml"})
+
+        def map_records():
+            records = []
+            for path in sorted(glob.glob(os.path.join(self.log_dir, "*.jsonl"))):
+                with open(path) as f:
+                    for line in f:
+                        try:
+                            r = json.loads(line)
+                        except ValueError:
+                            continue
+                        if r.get("type") == "audit" and r.get("op") == "load_map":
+                            records.append(r)
+            return records or None
+
+        record = wait_for(map_records, 5, "a load_map audit record")[-1]
+        self.assertEqual(record["who"]["principal"], "alice")
+        self.assertTrue(record["old"]["map"].endswith(".yaml"), record)
+        self.assertIn("no_such_map.yaml", json.dumps(record["new"]))
+
 
 if __name__ == "__main__":
     unittest.main()
