@@ -3,10 +3,13 @@
 Shared by test_api_ws.py and test_api_http.py; written against docs/api.md only (no code is
 shared with the server). Needs Debian's python3-websocket (scripts/debian-packages.txt).
 """
+import glob
+import hashlib
 import json
 import math
 import os
 import re
+import secrets
 import subprocess
 import threading
 import time
@@ -192,3 +195,34 @@ def distance(a, b):
 
 def angle_diff(a, b):
     return abs(math.remainder(a - b, 2 * math.pi))
+
+
+def write_token_file(folder, roles_by_name):
+    """Writes a --tokens file (docs/security.md) giving each name its roles, with fresh random
+    tokens stored as SHA-256 digests; returns (path, {name: token})."""
+    tokens = {name: secrets.token_hex(16) for name in roles_by_name}
+    lines = ["tokens:"]
+    for name, roles in roles_by_name.items():
+        digest = hashlib.sha256(tokens[name].encode()).hexdigest()
+        lines.append("  - {name: %s, roles: [%s], token_sha256: %s}"
+                     % (name, ", ".join(roles), digest))
+    path = os.path.join(folder, "tokens.yaml")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return path, tokens
+
+
+def log_records(log_dir, rtype, op=None):
+    """The complete run-log records of type `rtype` (and operation `op`) in log_dir, in file order;
+    a line still being written is skipped."""
+    records = []
+    for path in sorted(glob.glob(os.path.join(log_dir, "*.jsonl"))):
+        with open(path) as f:
+            for line in f:
+                try:
+                    r = json.loads(line)
+                except ValueError:
+                    continue
+                if r.get("type") == rtype and (op is None or r.get("op") == op):
+                    records.append(r)
+    return records

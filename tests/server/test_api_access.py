@@ -4,18 +4,15 @@ holders stopping the robot, Origin and Content-Type checks, tokens and roles, th
 Written against docs/security.md and docs/api.md; token digests are computed here with hashlib
 (an independent SHA-256), the audit trail is read back from the run-log files on disk.
 """
-import glob
-import hashlib
 import json
 import os
-import secrets
 import tempfile
 import time
 import unittest
 
 import websocket
 
-from safenav_server import Server, SUBPROTOCOL
+from safenav_server import Server, SUBPROTOCOL, log_records, write_token_file
 
 
 def wait_for(predicate, timeout, what):
@@ -291,14 +288,8 @@ class TokensAndRoles(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.dir = tempfile.TemporaryDirectory()
-        cls.tokens = {"alice": secrets.token_hex(16), "wall": secrets.token_hex(16)}
-        lines = ["tokens:"]
-        for name, roles in (("alice", "[operator, tuner]"), ("wall", "[viewer]")):
-            digest = hashlib.sha256(cls.tokens[name].encode()).hexdigest()
-            lines.append("  - {name: %s, roles: %s, token_sha256: %s}" % (name, roles, digest))
-        path = os.path.join(cls.dir.name, "tokens.yaml")
-        with open(path, "w") as f:
-            f.write("\n".join(lines) + "\n")
+        path, cls.tokens = write_token_file(
+            cls.dir.name, {"alice": ["operator", "tuner"], "wall": ["viewer"]})
         cls.log_dir = os.path.join(cls.dir.name, "log")
         cls.server = Server("--tokens", path, "--log-dir", cls.log_dir)
 
@@ -377,16 +368,7 @@ class TokensAndRoles(unittest.TestCase):
         c.request({"op": "set_params", "values": {"z_safe": old}})
 
         def audit_records():
-            records = []
-            for path in sorted(glob.glob(os.path.join(self.log_dir, "*.jsonl"))):
-                with open(path) as f:
-                    for line in f:
-                        try:
-                            r = json.loads(line)
-                        except ValueError:
-                            continue  # a line being written
-                        if r.get("type") == "audit" and r.get("op") == "set_params":
-                            records.append(r)
+            records = log_records(self.log_dir, "audit", "set_params")
             return records if len(records) >= 3 else None
 
         records = wait_for(audit_records, 5, "three set_params audit records")
@@ -406,20 +388,8 @@ class TokensAndRoles(unittest.TestCase):
         self.assertEqual(c.request({"op": "auth", "token": self.tokens["alice"]})["type"], "ack")
         c.request({"op": "load_map", "path": "no_such_map.yaml"})
 
-        def map_records():
-            records = []
-            for path in sorted(glob.glob(os.path.join(self.log_dir, "*.jsonl"))):
-                with open(path) as f:
-                    for line in f:
-                        try:
-                            r = json.loads(line)
-                        except ValueError:
-                            continue
-                        if r.get("type") == "audit" and r.get("op") == "load_map":
-                            records.append(r)
-            return records or None
-
-        record = wait_for(map_records, 5, "a load_map audit record")[-1]
+        record = wait_for(lambda: log_records(self.log_dir, "audit", "load_map") or None, 5,
+                          "a load_map audit record")[-1]
         self.assertEqual(record["who"]["principal"], "alice")
         self.assertTrue(record["old"]["map"].endswith(".yaml"), record)
         self.assertIn("no_such_map.yaml", json.dumps(record["new"]))

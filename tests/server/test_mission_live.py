@@ -5,18 +5,16 @@ refused goal each end the run with a clear message and a non-zero exit status.
 The report is checked against independent evidence: the server's own state over HTTP (final
 pose, parameters), and geometry (a path is at least as long as the straight line it joins).
 """
-import hashlib
 import json
 import math
 import os
-import secrets
 import signal
 import subprocess
 import tempfile
 import time
 import unittest
 
-from safenav_server import Server, distance, angle_diff
+from safenav_server import Server, angle_diff, distance, write_token_file
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -183,14 +181,8 @@ class LiveMissionWithTokens(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.dir = tempfile.TemporaryDirectory()
-        cls.tokens = {"alice": secrets.token_hex(16), "wall": secrets.token_hex(16)}
-        lines = ["tokens:"]
-        for name, roles in (("alice", "[operator, tuner]"), ("wall", "[viewer]")):
-            digest = hashlib.sha256(cls.tokens[name].encode()).hexdigest()
-            lines.append("  - {name: %s, roles: %s, token_sha256: %s}" % (name, roles, digest))
-        path = os.path.join(cls.dir.name, "tokens.yaml")
-        with open(path, "w") as f:
-            f.write("\n".join(lines) + "\n")
+        path, cls.tokens = write_token_file(
+            cls.dir.name, {"alice": ["operator", "tuner"], "wall": ["viewer"]})
         cls.server = Server("--tokens", path)
 
     @classmethod
