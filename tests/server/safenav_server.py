@@ -13,6 +13,7 @@ import secrets
 import subprocess
 import threading
 import time
+import unittest
 import urllib.error
 import urllib.request
 
@@ -187,6 +188,27 @@ class Client:
             self.ws.close()
         except Exception:
             pass
+
+
+class ServerTestCase(unittest.TestCase):
+    """A test class sharing one `safenav` in simulation (started with server_args), roadmap ready."""
+
+    server_args = ()
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = Server(*cls.server_args)
+        cls.server.wait_roadmap()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+
+    def connect(self, **kw):
+        """A client closed when the test ends."""
+        c = self.server.connect(**kw)
+        self.addCleanup(c.close)
+        return c
 
 
 def distance(a, b):

@@ -12,7 +12,7 @@ import unittest
 
 import websocket
 
-from safenav_server import Server, SUBPROTOCOL, log_records, write_token_file
+from safenav_server import Server, SUBPROTOCOL, ServerTestCase, log_records, write_token_file
 
 
 def wait_for(predicate, timeout, what):
@@ -25,22 +25,8 @@ def wait_for(predicate, timeout, what):
     raise AssertionError("timed out after %g s waiting for %s" % (timeout, what))
 
 
-class LeaseOnLoopback(unittest.TestCase):
+class LeaseOnLoopback(ServerTestCase):
     """No token file: every local session is the 'local' principal; the lease decides who drives."""
-
-    @classmethod
-    def setUpClass(cls):
-        cls.server = Server()
-        cls.server.wait_roadmap()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-
-    def connect(self):
-        c = self.server.connect()
-        self.addCleanup(c.close)
-        return c
 
     def goal_near(self, c, dx, dy):
         pose = c.latest_state()["pose"]

@@ -3,19 +3,10 @@ import struct
 import time
 import unittest
 
-from safenav_server import Server, distance
+from safenav_server import ServerTestCase, distance
 
 
-class HttpApi(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.server = Server()
-        cls.server.wait_roadmap()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-
+class HttpApi(ServerTestCase):
     def get(self, path):
         return self.server.http("GET", path)
 

@@ -17,7 +17,7 @@ import unittest
 
 import websocket
 
-from safenav_server import Server, SUBPROTOCOL
+from safenav_server import SUBPROTOCOL, ServerTestCase
 
 HEARTBEAT_TIMEOUT_S = 3.0  # docs/security.md: lease heartbeat timeout
 
@@ -61,16 +61,7 @@ class RawHolder:
             pass
 
 
-class LeaseKeepAlive(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.server = Server()
-        cls.server.wait_roadmap()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-
+class LeaseKeepAlive(ServerTestCase):
     def setUp(self):
         self.watcher = self.server.connect()
         self.addCleanup(self.watcher.close)

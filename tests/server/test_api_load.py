@@ -17,7 +17,7 @@ import time
 import unittest
 import urllib.request
 
-from safenav_server import Server
+from safenav_server import ServerTestCase
 from ws_asyncio import Session, state_seq
 
 FAST, SLOW, STALLED = 170, 20, 10  # 200 sessions
@@ -46,16 +46,7 @@ def rss_kb(pid):
     raise AssertionError("no VmRSS for pid %d" % pid)
 
 
-class TwoHundredSessions(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.server = Server()
-        cls.server.wait_roadmap()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-
+class TwoHundredSessions(ServerTestCase):
     def test_200_sessions_and_http_polling(self):
         r = asyncio.run(self.load())
         # Handshakes and state for everyone.

@@ -1,23 +1,11 @@
 """WebSocket API v1 against a running safenav (simulated base and laser, bundled map)."""
 import json
-import math
 import unittest
 
-import websocket
-
-from safenav_server import Server, distance, angle_diff
+from safenav_server import ServerTestCase, angle_diff, distance
 
 
-class WebSocketApi(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.server = Server()
-        cls.server.wait_roadmap()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-
+class WebSocketApi(ServerTestCase):
     def setUp(self):
         self.c = self.server.connect()
         self.addCleanup(self.c.close)
