@@ -39,16 +39,29 @@ if(TARGET safenav_fig3)
   set_tests_properties(server.fig3_depot_waypoints PROPERTIES LABELS "server;integration")
 endif()
 
+# safenav_python_suite(<suite> [TIMEOUT s] [LABELS l...]): tests/server/test_<suite>.py as the
+# ctest server.<suite>, run by Debian's python3 against the built safenav (and safenav-mission);
+# each suite starts its own `safenav --port 0` on 127.0.0.1 (safenav_server.py).
+function(safenav_python_suite suite)
+  cmake_parse_arguments(S "" "TIMEOUT" "LABELS" ${ARGN})
+  if(NOT S_TIMEOUT)
+    set(S_TIMEOUT 240)
+  endif()
+  set(env "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  if(TARGET safenav-mission)
+    list(APPEND env "SAFENAV_MISSION_BIN=$<TARGET_FILE:safenav-mission>")
+  endif()
+  add_test(NAME server.${suite}
+           COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v test_${suite}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set(labels server api ${S_LABELS})
+  set_tests_properties(server.${suite} PROPERTIES
+    LABELS "${labels}" TIMEOUT ${S_TIMEOUT} ENVIRONMENT "${env}")
+endfunction()
+
 if(TARGET safenav)
-  # Each test starts its own `safenav --port 0` and talks to it over 127.0.0.1.
   foreach(suite api_ws api_http api_access)
-    add_test(NAME server.${suite}
-             COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v test_${suite}
-             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-    set_tests_properties(server.${suite} PROPERTIES
-      LABELS "server;api"
-      TIMEOUT 240
-      ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+    safenav_python_suite(${suite})
   endforeach()
 endif()
 
@@ -58,13 +71,7 @@ if(TARGET safenav AND TARGET safenav-mission)
   # a refused goal each end the run non-zero with the reason.
   # sim_load_map: load_map swaps the simulated world (laser, collisions), robot stopped.
   foreach(suite mission_live sim_load_map)
-    add_test(NAME server.${suite}
-             COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v test_${suite}
-             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-    set_tests_properties(server.${suite} PROPERTIES
-      LABELS "server;api"
-      TIMEOUT 300
-      ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_MISSION_BIN=$<TARGET_FILE:safenav-mission>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+    safenav_python_suite(${suite} TIMEOUT 300)
   endforeach()
 endif()
 

@@ -9,18 +9,8 @@ if(TARGET safenav_server)
 endif()
 
 if(TARGET safenav)
-  foreach(suite api_keepalive api_load api_tls api_restart)
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.py)
-      add_test(NAME server.${suite}
-               COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v test_${suite}
-               WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-      set_tests_properties(server.${suite} PROPERTIES
-        LABELS "server;api"
-        TIMEOUT 240
-        ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
-    endif()
+  foreach(suite api_keepalive api_tls api_restart)
+    safenav_python_suite(${suite})
   endforeach()
-  if(TEST server.api_load)
-    set_tests_properties(server.api_load PROPERTIES LABELS "server;api;load" TIMEOUT 180)
-  endif()
+  safenav_python_suite(api_load TIMEOUT 180 LABELS load)
 endif()
