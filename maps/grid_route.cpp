@@ -10,6 +10,15 @@
 namespace safenav::maps {
 namespace {
 
+/// Writes the expansion count to *out (if given) on every way out of a search.
+struct CountOnExit {
+  std::size_t* out;
+  const std::size_t& count;
+  ~CountOnExit() {
+    if (out) *out = count;
+  }
+};
+
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
 struct Node {
@@ -95,13 +104,7 @@ GridRouteStatus grid_route(const FreeSpace& space, Point2 start, Point2 goal, st
   open.emplace(heuristic(sc, sr), s);
   std::size_t pops = 0;
   bool reached = false;
-  struct Report {  // the expansion count on every way out
-    std::size_t* out;
-    const std::size_t& pops;
-    ~Report() {
-      if (out) *out = pops;
-    }
-  } report{expanded, pops};
+  const CountOnExit report{expanded, pops};
   while (!open.empty()) {
     const auto [f_value, v] = open.top();
     open.pop();
@@ -169,13 +172,7 @@ GridRouteStatus grid_link(
   std::vector<std::uint32_t> queue{static_cast<std::uint32_t>(f.index(pc, pr))};
   seen.at(queue[0]).parent = queue[0];
   std::size_t head = 0;
-  struct Report {  // the expansion count on every way out
-    std::size_t* out;
-    const std::size_t& head;
-    ~Report() {
-      if (out) *out = head;
-    }
-  } report{expanded, head};
+  const CountOnExit report{expanded, head};
   for (; head < queue.size(); ++head) {
     if (head >= max_cells) return GridRouteStatus::OutOfBudget;
     if (head % 4096 == 4095) {
