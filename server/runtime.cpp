@@ -376,7 +376,9 @@ json Runtime::devices() const {
   return {{"base",
            {{"link", link_json(base.link)},
             {"mode", base.mode},
-            {"battery", base.base_battery_voltage},
+            // [V]; null where the base does not report it (the simulator, a base not yet heard)
+            {"battery_voltage",
+             base.base_battery_voltage > 0.0 ? json(base.base_battery_voltage) : json(nullptr)},
             {"faults", base.faults}}},
           {"laser",
            {{"link", link_json(laser.link)}, {"model", laser.model}, {"faults", laser.faults}}}};

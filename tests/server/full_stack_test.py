@@ -113,6 +113,8 @@ class FullStackOnEmulators(unittest.TestCase):
         self.addCleanup(c.close)
         s = c.latest_state(timeout=20, where=lambda s: "scan" in s)
         self.assertNotEqual(s["devices"]["base"]["mode"], "simulated")
+        # The emulated base reports its battery over the wire (0x0400-0x0407), in volts.
+        self.assertGreater(s["devices"]["base"]["battery_voltage"], 40.0)
         self.assertGreater(len(s["scan"]["ranges"]), 100)
         start = s["pose"]
         x0, y0 = self.emu.start_pose[:2]

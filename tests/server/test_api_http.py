@@ -20,6 +20,7 @@ class HttpApi(ServerTestCase):
         self.assertGreaterEqual(h["uptime_s"], 0)
         self.assertEqual(set(h["devices"]), {"base", "laser"})
         self.assertEqual(h["devices"]["base"]["mode"], "simulated")
+        self.assertIsNone(h["devices"]["base"]["battery_voltage"])  # the simulator has none
         self.assertEqual(headers.get("Cache-Control"), "no-store")
 
     def test_state_params_and_map_metadata(self):

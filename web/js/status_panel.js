@@ -77,7 +77,7 @@ export class StatusPanel {
     this.set('clearance', `${fixed(s.min_clearance, 2)} m (z_safe ${fixed(s.z_safe, 2)} m)`,
       !Number.isFinite(margin) ? '' : margin < 0 ? 'error' : margin < 0.1 ? 'warn' : 'ok');
     const [baseText, baseLevel] = deviceText(s.devices?.base, (d) =>
-      [d.mode ? String(d.mode) : null, Number.isFinite(d.battery) ? `battery ${d.battery.toFixed(0)} %` : null].filter(Boolean));
+      [d.mode ? String(d.mode) : null, Number.isFinite(d.battery_voltage) ? `battery ${d.battery_voltage.toFixed(1)} V` : null].filter(Boolean));
     this.set('base', baseText, baseLevel);
     const [laserText, laserLevel] = deviceText(s.devices?.laser, (d) => (d.model ? [String(d.model)] : []));
     this.set('laser', laserText, laserLevel);
