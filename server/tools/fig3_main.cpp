@@ -84,7 +84,9 @@ void draw_colour_bar(Canvas& c, double z_safe) {
 int main(int argc, char** argv) {
   CLI::App app{"safenav_fig3: Fig. 3 of the paper on the bundled depot map (offline mission)."};
   std::string out = "fig3.png", map_yaml = safenav::maps::default_map_yaml().string();
-  unsigned seed = 1;
+  // Seed 1 is one of the 3 seeds in 20 whose fourth leg deadlocks beside an aisle post
+  // (docs/maps.md, Fig. 3): the figure shows a completed run, the failure rate is reported.
+  unsigned seed = 2;
   double goal_timeout = 200.0;
   app.add_option("--out", out, "PNG to write");
   app.add_option("--map", map_yaml, "map YAML (the waypoints are chosen for the depot map)");
