@@ -53,6 +53,8 @@ async function signIn(page, name) {
   await page.locator('#signin-btn').click();
   await page.waitForFunction((n) => window.safenav.access.name === n, name);
   await waitConnectedWithMap(page);
+  assert.ok(!(await page.locator('#map-notice').filter({ hasText: 'requires a token' }).isVisible()),
+    'the "sign in" notice stays over the map after signing in');
 }
 
 const state = (name) => http(server.url, '/api/v1/state', { token: tokens[name] });

@@ -67,13 +67,21 @@ function fitToMap() {
 }
 
 let noticeTimer = 0;
-function notice(level, text) {
+/** Shows text over the map for NOTICE_MS; `kind` names it for clearNotice. */
+function notice(level, text, kind = '') {
   const el = $('map-notice');
   el.dataset.level = level;
+  el.dataset.kind = kind;
   el.textContent = text;
   el.hidden = false;
   clearTimeout(noticeTimer);
   noticeTimer = setTimeout(() => { el.hidden = true; }, NOTICE_MS);
+}
+
+/** Hides the notice over the map if it is of this kind (its cause has gone). */
+function clearNotice(kind) {
+  const el = $('map-notice');
+  if (!el.hidden && el.dataset.kind === kind) el.hidden = true;
 }
 
 /** Sends a command; logs success, shows a refusal over the map and in the log. Returns the promise. */
@@ -153,6 +161,7 @@ function chip(id, text, level) {
 
 // ---- access: who am I, who drives, which controls are open to this page ------------------
 const signIn = new SignIn(conn, access, (level, text) => log.add(level, text), (ack) => {
+  clearNotice('sign-in');
   status.setConnection(Status.CONNECTED, { ...conn.hello, role: ack.roles });
   if (ack.params_schema) params.setSchema(ack.params_schema);
   params.setEnabled(true);
@@ -221,7 +230,7 @@ conn.addEventListener('hello', (e) => {
     // No map, parameters or state for a stranger: sign in with the tab's token, or ask for one.
     signIn.resume().then((refusal) => {
       applyAccess();
-      if (refusal === null) notice('warn', 'this server requires a token: sign in (Access panel) to watch and drive; STOP works without one');
+      if (refusal === null) notice('warn', 'this server requires a token: sign in (Access panel) to watch and drive; STOP works without one', 'sign-in');
       else if (refusal) controlPanel.showSignInError(`stored token refused: ${refusal}`);
     });
     return;
