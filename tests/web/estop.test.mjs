@@ -70,6 +70,8 @@ test('emergency stop by button and by key stops the robot within a control cycle
     await page.evaluate(() => { window.__frames.length = 0; window.__acks.length = 0; });
     await page.locator('#estop-btn').click();
     await checkStopped(page, `button (seed ${seed})`);
+    // The controller does not run while stopped: no stale QP status that reads as a fault.
+    await page.locator('#status dd[data-row="qp"]').filter({ hasText: 'not running (estop)' }).waitFor();
     await screenshot(page, 'estop-engaged');
     await release(page);
 

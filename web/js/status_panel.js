@@ -72,7 +72,12 @@ export class StatusPanel {
     const control = s.control_status ? ` · control ${s.control_status}` : '';
     // A QP that is not solved while idle is expected (nothing to solve); while driving it is a fault.
     const navigating = ['planning', 'driving'].includes(s.nav);
-    this.set('qp', `${s.qp?.status ?? '?'} · ${fixed(s.qp?.solve_us, 1)} µs${control}`, qpOk ? 'ok' : navigating ? 'error' : '');
+    // Outside driving the controller does not run: its last status would read as a fault.
+    if (s.nav === 'driving' || qpOk) {
+      this.set('qp', `${s.qp?.status ?? '?'} · ${fixed(s.qp?.solve_us, 1)} µs${control}`, qpOk ? 'ok' : navigating ? 'error' : '');
+    } else {
+      this.set('qp', `not running (${s.nav ?? '?'})`, '');
+    }
     const margin = Number.isFinite(s.min_clearance) && Number.isFinite(s.z_safe) ? s.min_clearance - s.z_safe : NaN;
     this.set('clearance', `${fixed(s.min_clearance, 2)} m (z_safe ${fixed(s.z_safe, 2)} m)`,
       !Number.isFinite(margin) ? '' : margin < 0 ? 'error' : margin < 0.1 ? 'warn' : 'ok');
