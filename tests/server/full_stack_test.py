@@ -15,7 +15,7 @@ import threading
 import time
 import unittest
 
-from safenav_server import Server, distance
+from safenav_server import Server, distance, stop_process, wait_for
 
 STATUS = re.compile(r"true pose x=(\S+) y=(\S+) yaw=(\S+) v=(\S+) w=(\S+)(.*)")
 
@@ -67,13 +67,7 @@ class Emulator:
             return [s for s in self.status if s[0] >= t]
 
     def stop(self):
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
         self.proc.stdout.close()
 
 
@@ -98,14 +92,11 @@ class FullStackOnEmulators(unittest.TestCase):
         self.addCleanup(self.server.stop)
 
     def wait_until(self, what, predicate, timeout):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            value = predicate()
-            if value:
-                return value
-            time.sleep(0.05)
-        self.fail("%s within %g s; emulator: %s; safenav stderr: %s" % (
-            what, timeout, self.emu.latest(), "".join(self.server.stderr_lines[-10:])))
+        try:
+            return wait_for(predicate, timeout, what)
+        except AssertionError:
+            self.fail("%s within %g s; emulator: %s; safenav stderr: %s" % (
+                what, timeout, self.emu.latest(), "".join(self.server.stderr_lines[-10:])))
 
     def test_goal_reached_then_base_stops_itself_after_kill(self):
         self.server.wait_roadmap(timeout=120)

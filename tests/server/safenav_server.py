@@ -11,6 +11,7 @@ import os
 import re
 import secrets
 import subprocess
+import tempfile
 import threading
 import time
 import unittest
@@ -55,13 +56,7 @@ class Server:
             self.stderr_lines.append(line)
 
     def stop(self):
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
 
     # --- HTTP ---
     def http(self, method, path, body=None, raw=None, headers=None):
@@ -191,18 +186,27 @@ class Client:
 
 
 class ServerTestCase(unittest.TestCase):
-    """A test class sharing one `safenav` in simulation (started with server_args), roadmap ready."""
+    """A test class sharing one `safenav` in simulation, with a scratch folder for its files.
+    Subclasses override server_arguments() to configure it."""
 
-    server_args = ()
+    wait_for_roadmap = True
+
+    @classmethod
+    def server_arguments(cls, folder):
+        """Command-line arguments for the server; `folder` is the class's scratch folder."""
+        return ()
 
     @classmethod
     def setUpClass(cls):
-        cls.server = Server(*cls.server_args)
-        cls.server.wait_roadmap()
+        cls.dir = tempfile.TemporaryDirectory()
+        cls.server = Server(*cls.server_arguments(cls.dir.name))
+        if cls.wait_for_roadmap:
+            cls.server.wait_roadmap()
 
     @classmethod
     def tearDownClass(cls):
         cls.server.stop()
+        cls.dir.cleanup()
 
     def connect(self, **kw):
         """A client closed when the test ends."""
@@ -217,6 +221,28 @@ def distance(a, b):
 
 def angle_diff(a, b):
     return abs(math.remainder(a - b, 2 * math.pi))
+
+
+def stop_process(proc):
+    """Terminates proc, killing it if it has not exited within 10 s."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def wait_for(predicate, timeout, what):
+    """Polls predicate every 50 ms; returns its first truthy value, or fails naming `what`."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError("timed out after %g s waiting for %s" % (timeout, what))
 
 
 def write_token_file(folder, roles_by_name):

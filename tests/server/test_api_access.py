@@ -6,23 +6,12 @@ Written against docs/security.md and docs/api.md; token digests are computed her
 """
 import json
 import os
-import tempfile
 import time
 import unittest
 
 import websocket
 
-from safenav_server import Server, SUBPROTOCOL, ServerTestCase, log_records, write_token_file
-
-
-def wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError("timed out after %g s waiting for %s" % (timeout, what))
+from safenav_server import SUBPROTOCOL, ServerTestCase, log_records, wait_for, write_token_file
 
 
 class LeaseOnLoopback(ServerTestCase):
@@ -221,26 +210,17 @@ class LeaseOnLoopback(ServerTestCase):
         self.assertEqual(err["error"]["code"], "busy")
 
 
-class ControlRequestLifetime(unittest.TestCase):
+class ControlRequestLifetime(ServerTestCase):
     """A request for control lapses after the offer timeout (1 s here) and dies with its session."""
 
+    wait_for_roadmap = False
+
     @classmethod
-    def setUpClass(cls):
-        cls.dir = tempfile.TemporaryDirectory()
-        path = os.path.join(cls.dir.name, "safenav.yaml")
+    def server_arguments(cls, folder):
+        path = os.path.join(folder, "safenav.yaml")
         with open(path, "w") as f:
             f.write("security:\n  lease: {offer_timeout_s: 1.0}\n")
-        cls.server = Server("--config", path)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-        cls.dir.cleanup()
-
-    def connect(self):
-        c = self.server.connect()
-        self.addCleanup(c.close)
-        return c
+        return ("--config", path)
 
     def test_a_lapsed_request_is_no_longer_consent(self):
         a = self.connect()
@@ -268,26 +248,17 @@ class ControlRequestLifetime(unittest.TestCase):
         self.assertEqual(a.request({"op": "lease_release"})["type"], "ack")
 
 
-class TokensAndRoles(unittest.TestCase):
+class TokensAndRoles(ServerTestCase):
     """With a token file: unauthenticated sessions may only stop; roles decide the rest."""
 
+    wait_for_roadmap = False
+
     @classmethod
-    def setUpClass(cls):
-        cls.dir = tempfile.TemporaryDirectory()
+    def server_arguments(cls, folder):
         path, cls.tokens = write_token_file(
-            cls.dir.name, {"alice": ["operator", "tuner"], "wall": ["viewer"]})
-        cls.log_dir = os.path.join(cls.dir.name, "log")
-        cls.server = Server("--tokens", path, "--log-dir", cls.log_dir)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-        cls.dir.cleanup()
-
-    def connect(self):
-        c = self.server.connect()
-        self.addCleanup(c.close)
-        return c
+            folder, {"alice": ["operator", "tuner"], "wall": ["viewer"]})
+        cls.log_dir = os.path.join(folder, "log")
+        return ("--tokens", path, "--log-dir", cls.log_dir)
 
     def bearer(self, name):
         return {"Authorization": "Bearer " + self.tokens[name]}

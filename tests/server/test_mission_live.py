@@ -14,7 +14,7 @@ import tempfile
 import time
 import unittest
 
-from safenav_server import Server, angle_diff, distance, write_token_file
+from safenav_server import Server, ServerTestCase, angle_diff, distance, write_token_file
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -175,20 +175,16 @@ class LiveMission(unittest.TestCase):
         self.assertIn("cannot connect to ws://127.0.0.1:%d/ws" % port, proc.stderr)
 
 
-class LiveMissionWithTokens(unittest.TestCase):
+class LiveMissionWithTokens(ServerTestCase):
     """A server started with --tokens (docs/security.md): the client authenticates first."""
 
-    @classmethod
-    def setUpClass(cls):
-        cls.dir = tempfile.TemporaryDirectory()
-        path, cls.tokens = write_token_file(
-            cls.dir.name, {"alice": ["operator", "tuner"], "wall": ["viewer"]})
-        cls.server = Server("--tokens", path)
+    wait_for_roadmap = False
 
     @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-        cls.dir.cleanup()
+    def server_arguments(cls, folder):
+        path, cls.tokens = write_token_file(
+            folder, {"alice": ["operator", "tuner"], "wall": ["viewer"]})
+        return ("--tokens", path)
 
     def state(self):
         """The newest state over HTTP (with alice's token), once the server has one."""
