@@ -3,6 +3,8 @@
 
 #include "controller/qp_solver.hpp"
 
+#include "controller/qp_row_scan.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -128,6 +130,7 @@ class DualActiveSet {
     }
     for (int a = 0; a < q; ++a) {
       for (int b = 0; b <= a; ++b) ws_.R(b, a) = a == b ? 1.0 : 0.0;
+      ws_.inv_R_diagonal[a] = 1.0;
     }
     ws_.num_active = q;
     moved_since_solve_ = false;
@@ -238,13 +241,20 @@ class DualActiveSet {
     return options_.dependency_tolerance * options_.dependency_tolerance;
   }
 
-  /// Transposes A into the workspace four rows at a time (zero padding past num_rows),
+  /// Rows the violation scan sweeps: num_rows rounded up to its vector width.
+  int padded_rows() const {
+    return (m_ + detail::kRowScanPadding - 1) / detail::kRowScanPadding * detail::kRowScanPadding;
+  }
+
+  /// Transposes A into the workspace four rows at a time (zero padding up to padded_rows),
   /// with -b, the scaled row norms, their inverses and the violation thresholds. A row of
   /// zeros is vacuous if b >= -tol and makes the problem Infeasible otherwise; non-finite
   /// entries are left for the first scan to report.
   QpStatus prepare_rows() {
     using Block = Eigen::Array<double, 4, 1>;
-    const int end = (m_ + 3) & ~3;
+    static_assert(detail::kRowScanPadding % 4 == 0);
+    static_assert(detail::kQpCapacityRows % detail::kRowScanPadding == 0);
+    const int end = padded_rows();
     const double tol = options_.feasibility_tolerance;
     bool zero_row = false;
     for (int j = 0; j < end; j += 4) {
@@ -324,39 +334,24 @@ class DualActiveSet {
   /// feasibility_tolerance * (1 + |c|). Rows are evaluated as a'x - b on the caller's data,
   /// and normalised only when positive.
   Violation most_violated() {
-    using Block = Eigen::Array<double, 4, 1>;
     for (int i = 0; i < N; ++i) ws_.x[i] = ws_.y[i] * ws_.inv_sqrt_h[i];
-    // Broadcast x once into locals: the stores below would otherwise force the compiler to
-    // reload (and re-broadcast) it for every block, as they may alias the workspace.
-    std::array<Block, N> x;
-    for (int i = 0; i < N; ++i) x[i] = Block::Constant(ws_.x[i]);
-    const int end = (m_ + 3) & ~3;
-    // inf - inf and NaN - NaN are NaN, finite - finite is 0: one probe catches bad data.
-    Block probe = Block::Zero();
-    for (int j = 0; j < end; j += 4) {
-      Block acc = Eigen::Map<const Block, Eigen::Aligned16>(&ws_.neg_b[j]);
-      for (int i = 0; i < N; ++i) {
-        acc += Eigen::Map<const Block, Eigen::Aligned16>(&ws_.columns(i, j)) * x[i];
-      }
-      probe += acc - acc;
-      Eigen::Map<Block, Eigen::Aligned16>(&ws_.score[j]) =
-          acc * Eigen::Map<const Block, Eigen::Aligned16>(&ws_.inv_row_norm[j]) -
-          Eigen::Map<const Block, Eigen::Aligned16>(&ws_.row_gate[j]);
-    }
+    detail::RowScanInput rows;
+    rows.columns = ws_.columns.data();
+    rows.stride = static_cast<int>(ws_.columns.outerStride());
+    rows.neg_b = ws_.neg_b.data();
+    rows.inv_row_norm = ws_.inv_row_norm.data();
+    rows.row_gate = ws_.row_gate.data();
+    rows.x = ws_.x.data();
+    rows.num_variables = N;
+    rows.padded_rows = padded_rows();
+    const detail::RowScanResult scan = detail::scan_rows(rows);
     Violation result;
-    if (!(probe == 0.0).all()) {
+    if (!scan.finite) {
       result.finite = false;
       return result;
     }
-    // Branch-free arg-max (the violated rows form no pattern a predictor could learn).
-    double best = 0.0;
-    int best_id = -1;
-    for (int j = 0; j < m_; ++j) {
-      const double s = ws_.score[j];
-      const bool better = s > best;
-      best = better ? s : best;
-      best_id = better ? j : best_id;
-    }
+    double best = scan.score;
+    int best_id = scan.row;
     const double tol = options_.feasibility_tolerance;
     for (int i = 0; i < N; ++i) {
       const int lo = m_ + 2 * i;
@@ -406,7 +401,7 @@ class DualActiveSet {
     for (int k = q - 1; k >= 0; --k) {
       double s = ws_.d[k];
       for (int j = k + 1; j < q; ++j) s -= ws_.R(k, j) * ws_.r[j];
-      ws_.r[k] = s / ws_.R(k, k);
+      ws_.r[k] = s * ws_.inv_R_diagonal[k];
     }
   }
 
@@ -429,13 +424,15 @@ class DualActiveSet {
       if (b == 0.0) continue;
       // |d| <= 1 (unit normal, orthogonal J): no overflow, so no need for hypot.
       const double h = std::sqrt(a * a + b * b);
-      const double c = a / h;
-      const double s = b / h;
+      const double inv_h = 1.0 / h;
+      const double c = a * inv_h;
+      const double s = b * inv_h;
       ws_.d[k - 1] = h;
       ws_.d[k] = 0.0;
       rotate_J(k - 1, k, c, s);
     }
     for (int k = 0; k <= q; ++k) ws_.R(k, q) = ws_.d[k];
+    ws_.inv_R_diagonal[q] = 1.0 / ws_.d[q];
     ws_.active[q] = static_cast<std::int16_t>(id);
     set_active(id, true);
     ws_.num_active = q + 1;
@@ -457,8 +454,9 @@ class DualActiveSet {
       const double b = ws_.R(j + 1, j);
       if (b == 0.0) continue;
       const double h = std::sqrt(a * a + b * b);
-      const double c = a / h;
-      const double s = b / h;
+      const double inv_h = 1.0 / h;
+      const double c = a * inv_h;
+      const double s = b * inv_h;
       ws_.R(j, j) = h;
       ws_.R(j + 1, j) = 0.0;
       for (int col = j + 1; col < q - 1; ++col) {
@@ -469,6 +467,7 @@ class DualActiveSet {
       }
       rotate_J(j, j + 1, c, s);
     }
+    for (int j = k; j < q - 1; ++j) ws_.inv_R_diagonal[j] = 1.0 / ws_.R(j, j);
     ws_.num_active = q - 1;
   }
 
@@ -486,7 +485,7 @@ class DualActiveSet {
     for (int k = 0; k < q; ++k) {
       double s = rhs(ws_.active[k]);
       for (int j = 0; j < k; ++j) s -= ws_.R(j, k) * w[j];
-      w[k] = s / ws_.R(k, k);
+      w[k] = s * ws_.inv_R_diagonal[k];
     }
     for (int i = 0; i < N; ++i) {
       double s = 0.0;
@@ -497,7 +496,7 @@ class DualActiveSet {
     for (int k = q - 1; k >= 0; --k) {
       double s = w[k] + e[k];
       for (int j = k + 1; j < q; ++j) s -= ws_.R(k, j) * ws_.multipliers[j];
-      ws_.multipliers[k] = s / ws_.R(k, k);
+      ws_.multipliers[k] = s * ws_.inv_R_diagonal[k];
     }
   }
 

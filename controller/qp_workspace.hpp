@@ -23,9 +23,9 @@ struct QpWorkspace {
   using Square = Eigen::Matrix<double, kQpCapacityVariables, kQpCapacityVariables>;
   using Vector = Eigen::Matrix<double, kQpCapacityVariables, 1>;
 
-  /// Per-row data prepared once per solve, padded with zeros to a multiple of 4 rows:
+  /// Per-row data prepared once per solve, padded with zeros to a multiple of kRowScanPadding rows:
   /// A transposed (row i = column i of A), so the violation scan sweeps contiguous memory
-  /// four rows at a time; -b; the row norms |a_j / sqrt(h)| in scaled space and their
+  /// a vector of rows at a time; -b; the row norms |a_j / sqrt(h)| in scaled space and their
   /// inverses; each row's violation threshold tol (1 + |b_j| / norm_j); and the gate used by
   /// the scan, equal to the threshold, or +inf for active rows and padding.
   Eigen::Matrix<double, kQpCapacityVariables, kQpCapacityRows, Eigen::RowMajor> columns{
@@ -35,24 +35,22 @@ struct QpWorkspace {
   alignas(16) std::array<double, kQpCapacityRows> inv_row_norm{};
   alignas(16) std::array<double, kQpCapacityRows> row_threshold{};
   alignas(16) std::array<double, kQpCapacityRows> row_gate{};
-  /// Score of every row at the last violation scan: (a_j' x - b_j) / norm_j - gate_j
-  /// (positive: violated beyond tolerance).
-  alignas(16) std::array<double, kQpCapacityRows> score{};
   /// True where the constraint is in the active set.
   std::array<bool, kQpCapacityConstraints> is_active{};
 
-  Vector sqrt_h;      ///< sqrt(h_i): x_i = y_i / sqrt_h_i
-  Vector inv_sqrt_h;  ///< 1 / sqrt(h_i)
-  Vector gradient;    ///< scaled linear cost g = f / sqrt(h); the free optimum is y = -g
-  Vector y;           ///< current primal point (scaled)
-  Vector x;           ///< y / sqrt(h), refreshed by each violation scan
-  Vector lower;       ///< lower bounds [units of x], -inf where absent
-  Vector upper;       ///< upper bounds [units of x], +inf where absent
-  Vector d;           ///< J' m_p of the constraint being added
-  Vector z;           ///< primal step direction
-  Vector r;           ///< dual step direction (first q entries)
-  Square J;           ///< orthogonal: first q columns span the active normals
-  Square R;           ///< upper triangular q x q:  [active normals] = J(:, 0:q) R
+  Vector sqrt_h;          ///< sqrt(h_i): x_i = y_i / sqrt_h_i
+  Vector inv_sqrt_h;      ///< 1 / sqrt(h_i)
+  Vector gradient;        ///< scaled linear cost g = f / sqrt(h); the free optimum is y = -g
+  Vector y;               ///< current primal point (scaled)
+  Vector x;               ///< y / sqrt(h), refreshed by each violation scan
+  Vector lower;           ///< lower bounds [units of x], -inf where absent
+  Vector upper;           ///< upper bounds [units of x], +inf where absent
+  Vector d;               ///< J' m_p of the constraint being added
+  Vector z;               ///< primal step direction
+  Vector r;               ///< dual step direction (first q entries)
+  Square J;               ///< orthogonal: first q columns span the active normals
+  Square R;               ///< upper triangular q x q:  [active normals] = J(:, 0:q) R
+  Vector inv_R_diagonal;  ///< 1 / R(k, k): the triangular solves multiply instead of divide
   std::array<double, kQpCapacityVariables + 1> multipliers{};   ///< of the active set (+ p)
   std::array<std::int16_t, kQpCapacityVariables + 1> active{};  ///< constraint ids, in order
   int num_active{0};

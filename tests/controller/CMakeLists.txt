@@ -5,6 +5,10 @@ add_executable(test_qp_solver test_qp_solver.cpp)
 target_link_libraries(test_qp_solver PRIVATE safenav_controller GTest::gmock GTest::gtest_main)
 gtest_discover_tests(test_qp_solver PROPERTIES LABELS unit)
 
+add_executable(test_qp_row_scan test_qp_row_scan.cpp)
+target_link_libraries(test_qp_row_scan PRIVATE safenav_controller GTest::gtest_main)
+gtest_discover_tests(test_qp_row_scan PROPERTIES LABELS unit)
+
 add_executable(test_qp_no_alloc test_qp_no_alloc.cpp)
 target_link_libraries(test_qp_no_alloc PRIVATE safenav_controller GTest::gtest_main)
 gtest_discover_tests(test_qp_no_alloc PROPERTIES LABELS unit)
