@@ -5,6 +5,7 @@
 
 #include "controller/qp_row_scan.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -34,6 +35,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// A dual-direction entry must exceed this to limit the dual step: R is built from unit
 /// normals, so entries below it are rounding noise of dependent rows.
 constexpr double kDualStepTolerance = 1e-13;
+/// The final re-solve is skipped when the last point meets its active constraints and
+/// stationarity to within this (relative, scaled space): a few rounding errors, far below
+/// feasibility_tolerance, so skipping cannot change which constraints the answer satisfies.
+constexpr double kDriftTolerance = 1e-14;
 
 /// Checks sizes, h, f and the bounds. A and b are checked by the first violation scan, which
 /// evaluates every row at a finite point: IEEE arithmetic turns any non-finite entry of a row
@@ -217,10 +222,11 @@ class DualActiveSet {
     }
   }
 
-  /// Re-solves the final active set directly (removing the drift that the sequence of steps
-  /// accumulates along ill-conditioned directions), then writes x = y / sqrt(h).
+  /// Re-solves the final active set directly if the steps left measurable drift (along
+  /// ill-conditioned directions it accumulates, see docs/qp-solver.md), then writes
+  /// x = y / sqrt(h).
   void write_solution(QpVector& x) {
-    if (moved_since_solve_) solve_on_active_set();
+    if (moved_since_solve_ && drifted()) solve_on_active_set();
     for (int i = 0; i < N; ++i) x[i] = ws_.y[i] * ws_.inv_sqrt_h[i];
   }
 
@@ -229,6 +235,24 @@ class DualActiveSet {
     for (int k = 0; k < ws_.num_active; ++k) set_active(ws_.active[k], false);
     ws_.num_active = 0;
     ws_.J.setIdentity();
+  }
+
+  /// Whether y is off the minimiser on the active set by more than rounding: some active
+  /// constraint not met with equality, or y + g with a component in the active normals' null
+  /// space (stationarity). Both are measured in scaled space, like the tolerances.
+  bool drifted() {
+    for (int k = 0; k < ws_.num_active; ++k) {
+      const int id = ws_.active[k];
+      if (std::abs(slack(id)) > kDriftTolerance * (1.0 + std::abs(rhs(id)))) return true;
+    }
+    double g_norm = 0.0;
+    for (int i = 0; i < N; ++i) g_norm = std::max(g_norm, std::abs(ws_.gradient[i]));
+    for (int k = ws_.num_active; k < N; ++k) {
+      double s = 0.0;
+      for (int i = 0; i < N; ++i) s += ws_.J(i, k) * (ws_.y[i] + ws_.gradient[i]);
+      if (std::abs(s) > kDriftTolerance * (1.0 + g_norm)) return true;
+    }
+    return false;
   }
 
   bool exists(int id) const {
