@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "hardware/mobile_base.hpp"
+#include "hardware/priority_inheritance_mutex.hpp"
 #include "hardware/rmp/command_codec.hpp"
 #include "hardware/rmp/integrator_odometry.hpp"
 #include "hardware/rmp/status_codec.hpp"
@@ -106,8 +107,8 @@ class RmpDriver final : public MobileBase {
   const Clock::time_point epoch_;
 
   // Guarded by mutex_: inputs from the API, outputs to it.
-  mutable std::mutex mutex_;
-  std::condition_variable wake_;
+  mutable PriorityInheritanceMutex mutex_;
+  std::condition_variable_any wake_;
   bool stopping_{false};
   Twist2 command_;
   double command_time_{-1e9};

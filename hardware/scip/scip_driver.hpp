@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "hardware/priority_inheritance_mutex.hpp"
 #include "hardware/range_scanner.hpp"
 #include "hardware/scip/messages.hpp"
 #include "hardware/scip/transport.hpp"
@@ -90,7 +91,7 @@ class ScipDriver final : public RangeScanner {
     double last{0.0};
     std::uint64_t count{0};
   };
-  mutable std::mutex mutex_;  // guards everything below
+  mutable PriorityInheritanceMutex mutex_;  // guards everything below
   std::condition_variable_any wake_;
   std::optional<LaserScan> latest_;
   LinkState link_{LinkState::Connecting};

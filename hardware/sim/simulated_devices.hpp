@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "hardware/mobile_base.hpp"
+#include "hardware/priority_inheritance_mutex.hpp"
 #include "hardware/range_scanner.hpp"
 #include "hardware/sim/simulated_world.hpp"
 
@@ -54,7 +55,7 @@ class SharedWorld {
   bool copy_latest_scan(LaserScan* out) const;
 
  private:
-  mutable std::mutex mutex_;
+  mutable PriorityInheritanceMutex mutex_;
   SimulatedWorld world_;
   double stamp_offset_{0.0};
 };
