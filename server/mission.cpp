@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -49,6 +50,10 @@ nlohmann::json yaml_to_json_numbers(const YAML::Node& node, const std::string& w
   }
   return out;
 }
+
+// Tolerance on "clearance below z_safe" before a cycle counts as a violation [m] (the
+// Navigator's rule for the perceived count).
+constexpr double kViolationTolerance = 1e-3;
 
 /// [s] CPU time of the calling thread: what a run costs, whatever else the machine is doing.
 double thread_cpu_seconds() {
@@ -173,8 +178,12 @@ nlohmann::json to_json(const MissionReport& r) {
                      {"time_s", g.time_s},
                      {"path_length_m", g.path_length_m},
                      {"min_clearance_m", finite_or_null(g.min_clearance_m)},
-                     {"min_map_clearance_m", finite_or_null(g.min_map_clearance_m)},
                      {"violations", g.violations},
+                     {"clearance_source", g.clearance_source},
+                     {"perceived_min_clearance_m", finite_or_null(g.perceived_min_clearance_m)},
+                     {"perceived_violations", g.perceived_violations},
+                     {"min_map_clearance_m", finite_or_null(g.min_map_clearance_m)},
+                     {"recoveries", g.recoveries},
                      {"message", g.message}});
   }
   return {{"ok", r.ok},
@@ -186,7 +195,8 @@ nlohmann::json to_json(const MissionReport& r) {
           {"speedup", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
           {"speedup_cpu", r.cpu_time_s > 0 ? r.sim_time_s / r.cpu_time_s : 0.0},
           {"collision", r.collision},
-          {"message", r.message}};
+          {"message", r.message},
+          {"events", r.events}};
 }
 
 MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
@@ -219,6 +229,7 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
 
   const double dt = options.period;
   double t = 0.0;
+  Twist2 last_command;
   auto cycle = [&] {
     world.advance(dt);
     t += dt;
@@ -228,11 +239,21 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     PlanRequest request;
     if (nav.take_plan_request(&request)) {
       const maps::PlanResult result = planner->plan(request.start, request.goal);
-      if (options.record_trace && !result.waypoints.empty())
+      if (options.record_trace && !result.waypoints.empty()) {
         report.trace.routes.push_back(result.waypoints);
+        report.trace.route_times.push_back(t);
+      }
       to_outcome(result, request.id, outcome.get());
       nav.on_plan_outcome(*outcome, t);
     }
+    NavEvent event;
+    while (nav.take_event(&event)) {
+      char line[sizeof(event.message.text) + 48];
+      std::snprintf(line, sizeof line, "t=%.2f s %s: %s", event.t, to_string(event.level),
+                    event.message.c_str());
+      report.events.emplace_back(line);
+    }
+    last_command = cmd;
   };
 
   // A few cycles first, so the Navigator has a pose and a scan before the first goal.
@@ -269,16 +290,28 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     GoalReport g;
     g.goal = step.goal;
     g.min_map_clearance_m = INFINITY;
+    g.min_clearance_m = INFINITY;
     const double start = t;
     while (!nav.mission_done() && t - start < step.timeout && t < mission.timeout) {
       cycle();
+      // The safety figure is the truth, not what the laser saw: the simulator's disc at its
+      // true pose against the map and the true people (they move within one cycle).
       const Pose2 p = world.true_pose();
-      const double map_clearance =
-          clearance.clearance_bilinear(p.x, p.y) - params.controller.robot_radius;
+      const double radius = params.controller.robot_radius;
+      const double map_clearance = clearance.clearance_bilinear(p.x, p.y) - radius;
+      double true_clearance = map_clearance;
+      for (const maps::MovingCircle& person : world.people()) {
+        true_clearance = std::min(
+            true_clearance, std::hypot(person.x - p.x, person.y - p.y) - person.radius - radius);
+      }
       g.min_map_clearance_m = std::min(g.min_map_clearance_m, map_clearance);
+      g.min_clearance_m = std::min(g.min_clearance_m, true_clearance);
+      if (true_clearance < params.controller.z_safe - kViolationTolerance) ++g.violations;
       if (options.record_trace) {
+        const NavDiagnostics d = nav.diagnostics();
         report.trace.samples.push_back(
-            {t, p, map_clearance, static_cast<int>(report.goals.size())});
+            {t, p, map_clearance, true_clearance, static_cast<int>(report.goals.size()),
+             last_command, d.route_index, d.avoiding, d.active_rows, d.perceived_clearance});
       }
       if (world.collision()) {
         report.collision = world.collision()->what;
@@ -288,8 +321,9 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     const GoalRecord& rec = nav.goal_records()[0];
     g.time_s = t - start;
     g.path_length_m = rec.path_length;
-    g.min_clearance_m = rec.min_clearance;
-    g.violations = rec.violations;
+    g.perceived_min_clearance_m = rec.min_clearance;
+    g.perceived_violations = rec.violations;
+    g.recoveries = rec.recoveries;
     g.message = rec.message.c_str();
     if (rec.result == GoalResult::Reached) {
       g.result = "reached";

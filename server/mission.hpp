@@ -40,24 +40,38 @@ struct GoalReport {
   std::string result;  ///< reached | failed | timeout | cancelled
   double time_s{0.0};
   double path_length_m{0.0};
-  double min_clearance_m{0.0};      ///< smallest clearance the controller measured (laser)
-  double min_map_clearance_m{0.0};  ///< smallest true clearance to the map (offline only)
-  int violations{0};                ///< cycles with clearance below z_safe (1 mm tolerance)
+  /// [m] The safety figure: offline the TRUE clearance (the simulator's robot disc at its true
+  /// pose to the nearest map cell or person); live the perceived one (the only one a client
+  /// sees). `clearance_source` says which.
+  double min_clearance_m{0.0};
+  int violations{0};  ///< cycles (live: frames) with min_clearance_m < z_safe - 1 mm
+  std::string clearance_source{"true"};   ///< "true" (offline) | "perceived" (live)
+  double perceived_min_clearance_m{0.0};  ///< [m] smallest clearance the controller saw (laser)
+  int perceived_violations{0};            ///< cycles with the perceived clearance < z_safe - 1 mm
+  double min_map_clearance_m{0.0};        ///< [m] true disc to the map only (offline; NaN live)
+  int recoveries{0};  ///< stall recoveries (re-plan + turn in place) while active
   std::string message;
 };
 
 /// One control cycle of an offline run (recorded only with OfflineOptions::record_trace).
 struct TraceSample {
-  double t{0.0};                ///< [s] simulated time
-  Pose2 pose;                   ///< true pose (map frame)
-  double map_clearance_m{0.0};  ///< [m] true distance from the robot's disc to the map
-  int goal{-1};                 ///< index into MissionReport::goals being driven to, else -1
+  double t{0.0};                      ///< [s] simulated time
+  Pose2 pose;                         ///< true pose (map frame)
+  double map_clearance_m{0.0};        ///< [m] true distance from the robot's disc to the map
+  double true_clearance_m{0.0};       ///< [m] true distance from the disc to the map or a person
+  int goal{-1};                       ///< index into MissionReport::goals being driven to, else -1
+  Twist2 command;                     ///< what the Navigator commanded this cycle
+  int route_index{0};                 ///< target waypoint of the current route
+  bool avoiding{false};               ///< controller in steering mode z2 (Avoid)
+  int active_rows{0};                 ///< barrier rows active at the QP optimum
+  double perceived_clearance_m{0.0};  ///< [m] smallest clearance the controller saw (laser)
 };
 
 /// What an offline run drove, for figures: every cycle's pose and each goal's planned route.
 struct OfflineTrace {
   std::vector<TraceSample> samples;
   std::vector<std::vector<Pose2>> routes;  ///< every route the planner returned, in order
+  std::vector<double> route_times;         ///< [s] when each route arrived
 };
 
 /// How a mission run ended (the first reason it stopped).
@@ -82,7 +96,8 @@ struct MissionReport {
   double cpu_time_s{0.0};  ///< offline: CPU time of the run's thread [s] (load-independent)
   std::string collision;   ///< empty if none
   std::string message;
-  OfflineTrace trace;  ///< empty unless OfflineOptions::record_trace
+  std::vector<std::string> events;  ///< offline: the Navigator's events, "t=12.3 s warn: ..."
+  OfflineTrace trace;               ///< empty unless OfflineOptions::record_trace
 };
 
 nlohmann::json to_json(const MissionReport& report);

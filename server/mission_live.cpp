@@ -315,8 +315,12 @@ void LiveRun::run_goal(const MissionStep& step, double mission_deadline) {
     g.message = std::move(message);
     g.time_s = seconds_since(t0_) - start;
     g.path_length_m = track_.length;
+    // Live the client sees only the perceived clearance: it is also the safety figure.
+    g.clearance_source = "perceived";
     g.min_clearance_m = track_.min_clearance;
     g.violations = track_.violations;
+    g.perceived_min_clearance_m = track_.min_clearance;
+    g.perceived_violations = track_.violations;
     track_.tracking = false;
     report_.goals.push_back(g);
   };

@@ -20,8 +20,27 @@ namespace {
 
 using namespace safenav::server;
 
+/// One CSV row per control cycle and one comment line per route, for diagnosing a run.
+void write_trace(const OfflineTrace& trace, const std::string& file) {
+  std::ofstream out(file);
+  for (std::size_t i = 0; i < trace.routes.size(); ++i) {
+    out << "# route " << i << " at t=" << trace.route_times[i] << " s:";
+    for (const auto& w : trace.routes[i]) out << " (" << w.x << ", " << w.y << ")";
+    out << "\n";
+  }
+  out << "t,x,y,yaw,map_clearance,true_clearance,goal,v,omega,route_index,avoiding,active_rows,"
+         "perceived_clearance\n";
+  for (const TraceSample& s : trace.samples) {
+    out << s.t << ',' << s.pose.x << ',' << s.pose.y << ',' << s.pose.yaw << ','
+        << s.map_clearance_m << ',' << s.true_clearance_m << ',' << s.goal << ',' << s.command.v
+        << ',' << s.command.omega << ',' << s.route_index << ',' << (s.avoiding ? 1 : 0) << ','
+        << s.active_rows << ',' << s.perceived_clearance_m << "\n";
+  }
+  if (!out) throw std::runtime_error("cannot write the trace to " + file);
+}
+
 MissionReport run_offline_file(const Mission& mission, const std::string& map, unsigned seed,
-                               const std::string& laser_model,
+                               const std::string& laser_model, bool trace,
                                const std::vector<std::string>& params, nlohmann::json* extra) {
   const std::filesystem::path map_path = !map.empty() ? std::filesystem::path(map)
                                          : mission.map.has_value()
@@ -31,6 +50,7 @@ MissionReport run_offline_file(const Mission& mission, const std::string& map, u
   OfflineOptions options;
   options.seed = seed;
   options.laser_model = laser_model;
+  options.record_trace = trace;
   apply_param_overrides(params, &options.params);
   (*extra)["mode"] = "offline";
   (*extra)["map"] = map_path.string();
@@ -72,7 +92,7 @@ int main(int argc, char** argv) {
       "it prints)\n"
       "Exit status: 0 all goals reached, 1 mission failed (goal, refusal, emergency stop), 2 bad "
       "input, 3 connection failed or lost."};
-  std::string mission_file, map, report_file, laser_model = "UTM-30LX";
+  std::string mission_file, map, report_file, trace_file, laser_model = "UTM-30LX";
   bool offline = false;
   std::string server, token, ca_file;
   bool allow_self_signed = false;
@@ -98,6 +118,9 @@ int main(int argc, char** argv) {
                  "map YAML (offline; default: the mission's map, else the bundled one)")
       ->excludes(server_opt);
   app.add_option("--report", report_file, "write the JSON report here (default: stdout)");
+  app.add_option("--trace", trace_file,
+                 "offline: write every control cycle (pose, command, mode, clearances) as CSV")
+      ->excludes(server_opt);
   app.add_option("--param", params, "NAME=VALUE parameter override (offline, repeatable)")
       ->excludes(server_opt);
   app.add_option("--seed", seed, "roadmap and simulator seed (offline)")->excludes(server_opt);
@@ -118,8 +141,10 @@ int main(int argc, char** argv) {
     client_options.ca_file = ca_file;
     client_options.allow_self_signed = allow_self_signed;
     const MissionReport report =
-        offline ? run_offline_file(mission, map, seed, laser_model, params, &extra)
-                : run_server(mission, server, token, client_options, &extra);
+        offline
+            ? run_offline_file(mission, map, seed, laser_model, !trace_file.empty(), params, &extra)
+            : run_server(mission, server, token, client_options, &extra);
+    if (!trace_file.empty()) write_trace(report.trace, trace_file);
     nlohmann::json j = to_json(report);
     j.update(extra);
     if (report_file.empty()) {

@@ -73,7 +73,8 @@ struct GoalRecord {
   double t_end{0.0};            ///< [s] when it was reached / failed
   double path_length{0.0};      ///< [m] travelled while active
   double min_clearance{1e300};  ///< [m] smallest clearance the controller saw while active
-  int violations{0};            ///< control cycles with clearance < z_safe - 1 mm
+  int violations{0};            ///< control cycles with clearance < z_safe - 1 mm (perceived)
+  int recoveries{0};            ///< stall recoveries started while active
   FixedText message;            ///< why it failed
 };
 

@@ -73,10 +73,13 @@ struct Navigator::Impl {
   controller::ControlOutput last_output;
   controller::ObstacleSet obstacles;
   bool control_fault_reported{false};
+  StallRecovery recovery;
 };
 
 Navigator::Navigator(const ServerParams& params, NavigatorConfig config)
-    : impl_(std::make_unique<Impl>(params.controller)), params_(params), config_(config) {}
+    : impl_(std::make_unique<Impl>(params.controller)), params_(params), config_(config) {
+  impl_->recovery = StallRecovery(config_.recovery);  // validates the recovery settings
+}
 
 Navigator::~Navigator() = default;
 
@@ -107,6 +110,13 @@ std::span<const GoalRecord> Navigator::goal_records() const {
   return {goals_.data(), static_cast<std::size_t>(goal_count_)};
 }
 
+NavDiagnostics Navigator::diagnostics() const {
+  const controller::ControlOutput& out = impl_->last_output;
+  return {impl_->route.index(),    out.mode == controller::SteeringMode::Avoid,
+          out.active_rows,         out.min_clearance,
+          impl_->recovery.phase(), recoveries_};
+}
+
 bool Navigator::mission_done() const {
   for (int i = 0; i < goal_count_; ++i) {
     const GoalResult r = goals_[static_cast<std::size_t>(i)].result;
@@ -123,6 +133,7 @@ void Navigator::set_params(const ServerParams& params) {
 void Navigator::halt(NavState state) {
   state_ = state;
   impl_->route.clear();
+  impl_->recovery.reset();
   route_count_ = 0;
   awaited_plan_ = 0;
   plan_wanted_ = false;
@@ -151,7 +162,8 @@ void Navigator::start_goal(int index, double t) {
   GoalRecord& g = goals_[static_cast<std::size_t>(index)];
   g.result = GoalResult::Active;
   g.t_start = t;
-  replans_ = 0;
+  recoveries_ = 0;
+  impl_->recovery.reset();
   impl_->controller.reset();
   request_plan(t);
 }
@@ -269,6 +281,12 @@ void Navigator::on_plan_outcome(const PlanOutcome& outcome, double t) {
   route_count_ = outcome.count;
   std::copy(outcome.waypoints.begin(), outcome.waypoints.begin() + outcome.count, route_.begin());
   impl_->route.reset(route_.data(), route_count_, pose_, t);
+  if (impl_->recovery.phase() == RecoveryPhase::Replanning) {
+    // Out of the deadlock: forget the avoidance mode and tangent side that led into it, and
+    // face the new route before driving it.
+    impl_->controller.reset();
+    impl_->recovery.route_ready(impl_->route, pose_, t);
+  }
   if (state_ == NavState::Planning) state_ = NavState::Driving;
 }
 
@@ -329,6 +347,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   out.min_clearance = INFINITY;
   if (state_ == NavState::Driving && base_ok && scan_ok && !estop_) {
     RouteProgress& route = impl_->route;
+    StallRecovery& recovery = impl_->recovery;
     route.update(pose_, cp.waypoint_pass_radius);
     controller::ControlInput in;
     in.pose = pose_;
@@ -336,6 +355,14 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     in.goal = route.target();
     in.final_goal = route.final_target();
     in.obstacles = impl_->obstacles;
+    const bool turning = recovery.turning();
+    if (turning) {
+      // Recovery turn: the controller's own in-place turn (goal = here, with the route's
+      // heading): v is its brake command, omega within the rate and acceleration limits, and a
+      // disc turning in place moves no point of its footprint, so every barrier holds.
+      in.goal = {pose_.x, pose_.y, recovery.heading(pose_)};
+      in.final_goal = true;
+    }
     out = impl_->controller.step(in);
     command = out.command;
     switch (out.status) {
@@ -355,21 +382,37 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
       command = {};
       emit(EventLevel::Error, t, "controller produced a non-finite command: robot stopped");
     }
-    if (out.status == controller::ControlStatus::GoalReached && route.final_target()) {
+    if (turning) {
+      route.hold(pose_, t);
+      const bool aligned = out.status == controller::ControlStatus::GoalReached;
+      if (recovery.advance(pose_, base.velocity.v, aligned, t)) {
+        impl_->controller.reset();
+        emit(recovery.timed_out() ? EventLevel::Warn : EventLevel::Info, t,
+             recovery.timed_out() ? "recovery %d: turn not finished in time: resuming the route"
+                                  : "recovery %d: facing the new route: resuming",
+             recovery.attempts());
+      }
+    } else if (out.status == controller::ControlStatus::GoalReached && route.final_target()) {
       command = {};
       finish_goal(GoalResult::Reached, t, "");
     } else if (out.aligning) {
       route.hold(pose_, t);
     } else if (route.stuck(pose_, t, cp.stuck_min_progress, cp.stuck_timeout)) {
-      if (replans_ < config_.max_replans) {
-        ++replans_;
-        emit(EventLevel::Warn, t, "no progress for %.1f s: re-planning (%d of %d)",
-             cp.stuck_timeout, replans_, config_.max_replans);
-        command = {};
+      command = {};
+      if (recovery.begin(pose_, t)) {
+        ++recoveries_;
+        ++goals_[static_cast<std::size_t>(mission_index_)].recoveries;
+        emit(EventLevel::Warn, t,
+             "no progress for %.1f s at (%.2f, %.2f): recovery %d of %d (re-plan from here, "
+             "turn toward the route)",
+             cp.stuck_timeout, pose_.x, pose_.y, recovery.attempts(), recovery.max_attempts());
         request_plan(t);
       } else {
-        command = {};
-        finish_goal(GoalResult::Failed, t, "stuck: no progress after re-planning");
+        char why[96];
+        std::snprintf(why, sizeof why,
+                      "stuck: no progress after %d recoveries (re-plan and turn in place)",
+                      recovery.max_attempts());
+        finish_goal(GoalResult::Failed, t, why);
       }
     }
   } else if (state_ == NavState::Paused) {

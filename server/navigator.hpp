@@ -6,6 +6,7 @@
 // mission runner and the tests against simulated time. step() does not allocate.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -14,6 +15,7 @@
 #include "hardware/mobile_base.hpp"
 #include "hardware/range_scanner.hpp"
 #include "server/nav_types.hpp"
+#include "server/route_progress.hpp"
 #include "server/server_params.hpp"
 #include "server/telemetry.hpp"
 
@@ -23,7 +25,19 @@ struct NavigatorConfig {
   Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};  ///< laser frame in base_link
   double stale_scan_periods{2.0};  ///< scans older than this many laser periods stop the robot
   double base_state_timeout{0.3};  ///< [s] base state older than this stops the robot
-  int max_replans{3};              ///< re-plans after Stuck before the goal fails
+  /// Stall recovery (re-plan from here, turn in place toward the route, resume); its
+  /// max_attempts consecutive recoveries at one place, then the goal fails.
+  RecoveryConfig recovery{};
+};
+
+/// What the controller and route follower did in the last step (for traces and diagnosis).
+struct NavDiagnostics {
+  int route_index{0};                    ///< target waypoint of the route being followed
+  bool avoiding{false};                  ///< steering mode z2 (Avoid) in the last step
+  int active_rows{0};                    ///< barrier rows active at the last QP optimum
+  double perceived_clearance{INFINITY};  ///< [m] smallest clearance the controller saw (laser)
+  RecoveryPhase recovery{RecoveryPhase::Idle};  ///< stall recovery in progress, if any
+  int recoveries{0};                            ///< recoveries of the current goal so far
 };
 
 class Navigator {
@@ -55,6 +69,8 @@ class Navigator {
   bool estop_engaged() const { return estop_; }
   /// The pose estimate in the map frame (odometry composed with the initial pose).
   Pose2 pose() const { return pose_; }
+  /// The last step's controller and route state.
+  NavDiagnostics diagnostics() const;
   /// Records of the current (or last) mission, one per goal.
   std::span<const GoalRecord> goal_records() const;
   int mission_index() const { return mission_index_; }
@@ -86,7 +102,7 @@ class Navigator {
   std::array<GoalRecord, protocol::kMaxMissionGoals> goals_{};
   int goal_count_{0};
   int mission_index_{0};
-  int replans_{0};
+  int recoveries_{0};  ///< recoveries started for the current goal (for the report)
 
   std::uint64_t next_plan_id_{1};
   std::uint64_t awaited_plan_{0};

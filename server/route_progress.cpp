@@ -1,6 +1,8 @@
 #include "server/route_progress.hpp"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 namespace safenav::server {
 namespace {
@@ -55,6 +57,102 @@ bool RouteProgress::stuck(const Pose2& pose, double t, double min_progress, doub
 void RouteProgress::hold(const Pose2& pose, double t) {
   best_remaining_ = remaining(pose);
   progress_time_ = t;
+}
+
+const char* to_string(RecoveryPhase phase) {
+  switch (phase) {
+    case RecoveryPhase::Idle:
+      return "idle";
+    case RecoveryPhase::Replanning:
+      return "replanning";
+    case RecoveryPhase::Stopping:
+      return "stopping";
+    case RecoveryPhase::Rotating:
+      return "rotating";
+  }
+  return "idle";
+}
+
+StallRecovery::StallRecovery(RecoveryConfig config) : config_(config) {
+  auto require = [](bool ok, const char* field, double value, const char* unit, const char* rule) {
+    if (!ok) {
+      throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) + " " + unit +
+                                  " is invalid: " + rule);
+    }
+  };
+  require(config_.max_attempts >= 0, "max_attempts", config_.max_attempts, "", "must be >= 0");
+  require(std::isfinite(config_.lookahead) && config_.lookahead >= 0.0, "lookahead",
+          config_.lookahead, "m", "must be finite and >= 0");
+  require(std::isfinite(config_.stop_speed) && config_.stop_speed > 0.0, "stop_speed",
+          config_.stop_speed, "m/s", "must be finite and > 0");
+  require(std::isfinite(config_.rotate_timeout) && config_.rotate_timeout > 0.0, "rotate_timeout",
+          config_.rotate_timeout, "s", "must be finite and > 0");
+  require(std::isfinite(config_.reset_distance) && config_.reset_distance >= 0.0, "reset_distance",
+          config_.reset_distance, "m", "must be finite and >= 0");
+}
+
+void StallRecovery::reset() {
+  phase_ = RecoveryPhase::Idle;
+  attempts_ = 0;
+  have_stall_ = false;
+  timed_out_ = false;
+}
+
+bool StallRecovery::begin(const Pose2& pose, double t) {
+  (void)t;
+  // A stall far from the previous one is a new obstacle, not the same deadlock again.
+  if (have_stall_ &&
+      distance(pose.x, pose.y, stall_pose_.x, stall_pose_.y) > config_.reset_distance) {
+    attempts_ = 0;
+  }
+  have_stall_ = true;
+  stall_pose_ = pose;
+  if (attempts_ >= config_.max_attempts) {
+    phase_ = RecoveryPhase::Idle;
+    return false;
+  }
+  ++attempts_;
+  phase_ = RecoveryPhase::Replanning;
+  timed_out_ = false;
+  return true;
+}
+
+void StallRecovery::route_ready(const RouteProgress& route, const Pose2& pose, double t) {
+  if (phase_ != RecoveryPhase::Replanning || route.count() == 0) {
+    phase_ = RecoveryPhase::Idle;
+    return;
+  }
+  // The first route point beyond the look-ahead: the escape from the margin band and the
+  // start itself sit within centimetres of the robot and say nothing about the direction.
+  int i = 0;
+  while (i + 1 < route.count() &&
+         distance(pose.x, pose.y, route.at(i).x, route.at(i).y) < config_.lookahead) {
+    ++i;
+  }
+  const Pose2& w = route.at(i);
+  heading_ =
+      distance(pose.x, pose.y, w.x, w.y) > 1e-6 ? std::atan2(w.y - pose.y, w.x - pose.x) : w.yaw;
+  phase_ = RecoveryPhase::Stopping;
+  turn_start_ = t;
+}
+
+bool StallRecovery::advance(const Pose2& pose, double speed, bool aligned, double t) {
+  (void)pose;
+  if (!turning()) return false;
+  if (t - turn_start_ > config_.rotate_timeout) {
+    timed_out_ = true;
+    phase_ = RecoveryPhase::Idle;
+    return true;
+  }
+  if (phase_ == RecoveryPhase::Stopping) {
+    if (std::abs(speed) < config_.stop_speed) phase_ = RecoveryPhase::Rotating;
+    return false;
+  }
+  if (aligned) {
+    phase_ = RecoveryPhase::Idle;
+    return true;
+  }
+  return false;
 }
 
 }  // namespace safenav::server
