@@ -112,9 +112,15 @@ std::span<const GoalRecord> Navigator::goal_records() const {
 
 NavDiagnostics Navigator::diagnostics() const {
   const controller::ControlOutput& out = impl_->last_output;
-  return {impl_->route.index(),    out.mode == controller::SteeringMode::Avoid,
-          out.active_rows,         out.min_clearance,
-          impl_->recovery.phase(), recoveries_};
+  NavDiagnostics d;
+  d.route_index = impl_->route.index();
+  d.avoiding = out.mode == controller::SteeringMode::Avoid;
+  d.active_rows = out.active_rows;
+  d.perceived_clearance = out.min_clearance;
+  d.recovery = impl_->recovery.phase();
+  d.recoveries = recoveries_;
+  d.recovery_heading = impl_->recovery.heading(pose_);
+  return d;
 }
 
 bool Navigator::mission_done() const {

@@ -38,6 +38,7 @@ struct NavDiagnostics {
   double perceived_clearance{INFINITY};  ///< [m] smallest clearance the controller saw (laser)
   RecoveryPhase recovery{RecoveryPhase::Idle};  ///< stall recovery in progress, if any
   int recoveries{0};                            ///< recoveries of the current goal so far
+  double recovery_heading{0.0};  ///< [rad] map-frame heading the recovery turns to (Rotating)
 };
 
 class Navigator {

@@ -1,0 +1,101 @@
+// The Fig. 3 mission (tests/server/missions/depot_long.yaml: five goals across the bundled depot
+// map) offline on every seed 1..20: every goal reached, no collision, zero violations of z_safe
+// against the simulator's TRUE geometry. The true clearance the report counts is re-derived here
+// by brute force over the map's blocking cells along the driven path (independent oracle).
+// Under a sanitizer only the seeds that used to deadlock or dip (1, 13, 15) run.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "maps/default_map.hpp"
+#include "maps/occupancy_map.hpp"
+#include "server/mission.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define SAFENAV_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SAFENAV_TEST_SANITIZED 1
+#endif
+#endif
+
+namespace safenav::server {
+namespace {
+
+const maps::OccupancyMap& depot() {
+  static const auto map = maps::OccupancyMap::load(maps::default_map_yaml());
+  return map;
+}
+
+const Mission& depot_long() {
+  static const Mission mission = load_mission(std::filesystem::path(SAFENAV_SOURCE_DIR) /
+                                              "tests/server/missions/depot_long.yaml");
+  return mission;
+}
+
+// [m] Distance from (x, y) to the nearest cell that blocks (occupied or unknown), by brute
+// force over cell squares.
+double brute_force_clearance(const maps::OccupancyMap& map, double x, double y) {
+  const double res = map.resolution();
+  double best = INFINITY;
+  for (int row = 0; row < map.height(); ++row) {
+    for (int col = 0; col < map.width(); ++col) {
+      if (map.at(col, row) == maps::CellState::Free) continue;
+      const double cx = map.origin().x + (col + 0.5) * res;
+      const double cy = map.origin().y + (row + 0.5) * res;
+      const double dx = std::max(0.0, std::abs(x - cx) - 0.5 * res);
+      const double dy = std::max(0.0, std::abs(y - cy) - 0.5 * res);
+      best = std::min(best, std::hypot(dx, dy));
+    }
+  }
+  return best;
+}
+
+class DepotMission : public ::testing::TestWithParam<unsigned> {};
+
+TEST_P(DepotMission, EveryGoalReachedWithZeroTrueViolations) {
+  const unsigned seed = GetParam();
+  OfflineOptions options;
+  options.seed = seed;
+  options.record_trace = true;
+  const MissionReport report = run_offline(depot_long(), depot(), options);
+  SCOPED_TRACE("seed " + std::to_string(seed) + " (rerun: safenav-mission --offline --seed " +
+               std::to_string(seed) + " tests/server/missions/depot_long.yaml)");
+  const double z_safe = options.params.controller.z_safe;
+  const double radius = options.params.controller.robot_radius;
+  EXPECT_TRUE(report.ok) << report.message;
+  EXPECT_TRUE(report.collision.empty()) << report.collision;
+  ASSERT_EQ(report.goals.size(), 5u) << to_json(report).dump(2);
+  for (std::size_t i = 0; i < report.goals.size(); ++i) {
+    const GoalReport& g = report.goals[i];
+    EXPECT_EQ(g.result, "reached") << "goal " << i << ": " << g.message;
+    EXPECT_EQ(g.clearance_source, "true");
+    EXPECT_EQ(g.violations, 0) << "goal " << i;
+    EXPECT_GE(g.min_clearance_m, z_safe - 1e-3) << "goal " << i;
+    EXPECT_LE(g.min_clearance_m, g.min_map_clearance_m);  // people can only lower it
+  }
+  // The report's true clearance against the brute-force distance, every 2 s of the run, and
+  // the true minimum over the run with it.
+  const auto& samples = report.trace.samples;
+  ASSERT_FALSE(samples.empty());
+  for (std::size_t k = 0; k < samples.size(); k += 80) {
+    const TraceSample& s = samples[k];
+    const double oracle = brute_force_clearance(depot(), s.pose.x, s.pose.y) - radius;
+    // The clearance field is exact at cell centres and bilinear between them: within a cell.
+    EXPECT_NEAR(s.map_clearance_m, oracle, depot().resolution()) << "t = " << s.t;
+    EXPECT_GE(oracle, z_safe - depot().resolution()) << "t = " << s.t;
+  }
+}
+
+#ifdef SAFENAV_TEST_SANITIZED
+INSTANTIATE_TEST_SUITE_P(FormerlyFailingSeeds, DepotMission, ::testing::Values(1u, 13u, 15u));
+#else
+INSTANTIATE_TEST_SUITE_P(Seeds1To20, DepotMission, ::testing::Range(1u, 21u));
+#endif
+
+}  // namespace
+}  // namespace safenav::server
