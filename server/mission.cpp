@@ -309,9 +309,10 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
       if (true_clearance < params.controller.z_safe - kViolationTolerance) ++g.violations;
       if (options.record_trace) {
         const NavDiagnostics d = nav.diagnostics();
-        report.trace.samples.push_back(
-            {t, p, map_clearance, true_clearance, static_cast<int>(report.goals.size()),
-             last_command, d.route_index, d.avoiding, d.active_rows, d.perceived_clearance});
+        report.trace.samples.push_back({t, p, map_clearance, true_clearance,
+                                        static_cast<int>(report.goals.size()), last_command,
+                                        d.route_index, d.avoiding, d.active_rows,
+                                        d.perceived_clearance, d.recovery != RecoveryPhase::Idle});
       }
       if (world.collision()) {
         report.collision = world.collision()->what;

@@ -65,6 +65,7 @@ struct TraceSample {
   bool avoiding{false};               ///< controller in steering mode z2 (Avoid)
   int active_rows{0};                 ///< barrier rows active at the QP optimum
   double perceived_clearance_m{0.0};  ///< [m] smallest clearance the controller saw (laser)
+  bool recovering{false};             ///< a stall recovery (re-plan, stop, turn) is under way
 };
 
 /// What an offline run drove, for figures: every cycle's pose and each goal's planned route.

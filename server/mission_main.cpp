@@ -29,12 +29,12 @@ void write_trace(const OfflineTrace& trace, const std::string& file) {
     out << "\n";
   }
   out << "t,x,y,yaw,map_clearance,true_clearance,goal,v,omega,route_index,avoiding,active_rows,"
-         "perceived_clearance\n";
+         "perceived_clearance,recovering\n";
   for (const TraceSample& s : trace.samples) {
     out << s.t << ',' << s.pose.x << ',' << s.pose.y << ',' << s.pose.yaw << ','
         << s.map_clearance_m << ',' << s.true_clearance_m << ',' << s.goal << ',' << s.command.v
         << ',' << s.command.omega << ',' << s.route_index << ',' << (s.avoiding ? 1 : 0) << ','
-        << s.active_rows << ',' << s.perceived_clearance_m << "\n";
+        << s.active_rows << ',' << s.perceived_clearance_m << ',' << (s.recovering ? 1 : 0) << "\n";
   }
   if (!out) throw std::runtime_error("cannot write the trace to " + file);
 }

@@ -63,6 +63,8 @@ controller::ExtractionSettings extraction(const controller::ControllerParams& p)
 
 // Tolerance on "clearance below z_safe" before a cycle counts as a violation [m].
 constexpr double kViolationTolerance = 1e-3;
+// [s] A controller fault is reported again only after this long without one.
+constexpr double kControlFaultRearm = 2.0;
 
 }  // namespace
 
@@ -73,6 +75,7 @@ struct Navigator::Impl {
   controller::ControlOutput last_output;
   controller::ObstacleSet obstacles;
   bool control_fault_reported{false};
+  double last_control_fault{-1e300};  ///< [s] last cycle the controller braked on a fault
   StallRecovery recovery;
 };
 
@@ -374,12 +377,23 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     switch (out.status) {
       case controller::ControlStatus::Ok:
       case controller::ControlStatus::GoalReached:
-        impl_->control_fault_reported = false;
+        // Re-armed only after a quiet spell: at a barrier the braking bound flips between
+        // feasible and not every few cycles, and one event per flip floods the operator.
+        if (t - impl_->last_control_fault > kControlFaultRearm) {
+          impl_->control_fault_reported = false;
+        }
         break;
       default:
+        impl_->last_control_fault = t;
         if (!impl_->control_fault_reported) {
-          emit(EventLevel::Warn, t, "controller %s (QP %s): braking",
-               controller::to_string(out.status), controller::to_string(out.qp_status));
+          if (out.status == controller::ControlStatus::Infeasible &&
+              out.qp_status == controller::QpStatus::InvalidInput) {
+            emit(EventLevel::Warn, t,
+                 "controller Infeasible (no reachable speed keeps the braking distance): braking");
+          } else {
+            emit(EventLevel::Warn, t, "controller %s (QP %s): braking",
+                 controller::to_string(out.status), controller::to_string(out.qp_status));
+          }
           impl_->control_fault_reported = true;
         }
         break;

@@ -2,7 +2,7 @@
 // SimulatedWorld: PRM route, simulated laser, CLF-CBF-QP controller) through several waypoints
 // on the bundled depot map and draws the map, the planned routes and waypoints, the driven path
 // coloured by its true clearance to the map, and start/goal. Exit 0 iff every waypoint was
-// reached with zero clearance violations and no collision; 1 otherwise; 2 on bad input.
+// reached with zero true clearance violations and no collision; 1 otherwise; 2 on bad input.
 
 #include <CLI/CLI.hpp>
 
@@ -84,9 +84,9 @@ void draw_colour_bar(Canvas& c, double z_safe) {
 int main(int argc, char** argv) {
   CLI::App app{"safenav_fig3: Fig. 3 of the paper on the bundled depot map (offline mission)."};
   std::string out = "fig3.png", map_yaml = safenav::maps::default_map_yaml().string();
-  // Seed 1 is one of the 3 seeds in 20 whose fourth leg deadlocks beside an aisle post
-  // (docs/maps.md, Fig. 3): the figure shows a completed run, the failure rate is reported.
-  unsigned seed = 2;
+  // Seed 1: its fourth leg stalls once beside an aisle post and the Navigator's recovery
+  // (re-plan from there, turn in place toward the new route) gets it out (docs/maps.md, Fig. 3).
+  unsigned seed = 1;
   double goal_timeout = 200.0;
   app.add_option("--out", out, "PNG to write");
   app.add_option("--map", map_yaml, "map YAML (the waypoints are chosen for the depot map)");
@@ -125,6 +125,13 @@ int main(int argc, char** argv) {
       c.img.line(c.px(samples[k - 1].pose.x), c.py(samples[k - 1].pose.y), c.px(samples[k].pose.x),
                  c.py(samples[k].pose.y), clearance_colour(samples[k].map_clearance_m, z_safe),
                  4.0);
+    }
+    // Where a stall recovery started (re-plan, turn in place): a magenta ring.
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      if (samples[k].recovering && (k == 0 || !samples[k - 1].recovering)) {
+        c.img.disc(c.px(samples[k].pose.x), c.py(samples[k].pose.y), 11, {200, 40, 200});
+        c.img.disc(c.px(samples[k].pose.x), c.py(samples[k].pose.y), 7, {255, 255, 255});
+      }
     }
     for (const Pose2& w : kWaypoints) draw_pose(c, w, 7, {0, 0, 0});
     if (!samples.empty()) {
