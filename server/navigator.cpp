@@ -63,6 +63,11 @@ controller::ExtractionSettings extraction(const controller::ControllerParams& p)
 
 // Tolerance on "clearance below z_safe" before a cycle counts as a violation [m].
 constexpr double kViolationTolerance = 1e-3;
+// [m] Route legs longer than this are followed through evenly spaced intermediate targets.
+// Measured on depot_long.yaml (docs/architecture.md, "Stall recovery"): unsplit, a robot pushed
+// off a 14 m aisle leg by z2 heads straight for the far waypoint past the posts; 6 m cut the
+// recoveries from 17 to 8 over seeds 1..20 (2 m and 3 m each lost one seed).
+constexpr double kMaxRouteLeg = 6.0;
 // [s] A controller fault is reported again only after this long without one.
 constexpr double kControlFaultRearm = 2.0;
 
@@ -289,7 +294,7 @@ void Navigator::on_plan_outcome(const PlanOutcome& outcome, double t) {
   }
   route_count_ = outcome.count;
   std::copy(outcome.waypoints.begin(), outcome.waypoints.begin() + outcome.count, route_.begin());
-  impl_->route.reset(route_.data(), route_count_, pose_, t);
+  impl_->route.reset(route_.data(), route_count_, pose_, t, kMaxRouteLeg);
   if (impl_->recovery.phase() == RecoveryPhase::Replanning) {
     // Out of the deadlock: forget the avoidance mode and tangent side that led into it, and
     // face the new route before driving it.

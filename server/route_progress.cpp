@@ -9,9 +9,26 @@ namespace {
 double distance(double ax, double ay, double bx, double by) { return std::hypot(bx - ax, by - ay); }
 }  // namespace
 
-void RouteProgress::reset(const Pose2* waypoints, int count, const Pose2& pose, double t) {
-  count_ = std::clamp(count, 0, kMaxTelemetryRoute);
-  std::copy(waypoints, waypoints + count_, route_.begin());
+void RouteProgress::reset(const Pose2* waypoints, int count, const Pose2& pose, double t,
+                          double max_leg) {
+  count = std::clamp(count, 0, kMaxTelemetryRoute);
+  count_ = 0;
+  for (int i = 0; i < count; ++i) {
+    if (i > 0 && std::isfinite(max_leg) && max_leg > 0.0) {
+      const Pose2& a = waypoints[i - 1];
+      const Pose2& b = waypoints[i];
+      const double length = distance(a.x, a.y, b.x, b.y);
+      const int pieces = static_cast<int>(std::ceil(length / max_leg));
+      const double yaw = std::atan2(b.y - a.y, b.x - a.x);
+      // Room for the split points and every original waypoint still to come.
+      for (int k = 1; k < pieces && count_ + (count - i) < kMaxTelemetryRoute; ++k) {
+        const double u = static_cast<double>(k) / pieces;
+        route_[static_cast<std::size_t>(count_++)] = {a.x + u * (b.x - a.x), a.y + u * (b.y - a.y),
+                                                      yaw};
+      }
+    }
+    route_[static_cast<std::size_t>(count_++)] = waypoints[i];
+  }
   index_ = 0;
   best_remaining_ = remaining(pose);
   progress_time_ = t;

@@ -18,8 +18,12 @@ namespace safenav::server {
 
 class RouteProgress {
  public:
-  /// Starts following `count` waypoints (last = goal pose) from `pose` at time t.
-  void reset(const Pose2* waypoints, int count, const Pose2& pose, double t);
+  /// Starts following `count` waypoints (last = goal pose) from `pose` at time t. Legs longer
+  /// than `max_leg` [m] are split evenly (capacity permitting), so the target stays near the
+  /// route line: a robot pushed off a long leg is pulled back to it instead of cutting the
+  /// corner toward a far waypoint, past whatever lies between.
+  void reset(const Pose2* waypoints, int count, const Pose2& pose, double t,
+             double max_leg = INFINITY);
   void clear() { count_ = 0; }
 
   /// Advances the target for the robot at `pose`; returns the target index.

@@ -30,6 +30,39 @@ RouteProgress route_of(std::vector<Pose2> waypoints, const Pose2& pose) {
   return r;
 }
 
+// --- the route follower's leg splitting ---
+
+TEST(RouteProgress, LongLegsAreSplitEvenlyAndShortOnesKept) {
+  // 14 m east, then 1 m north: the long leg becomes 3 pieces of 14/3 m (<= 6 m), heading east.
+  const std::vector<Pose2> w{{0.0, 0.0, 0.0}, {14.0, 0.0, 0.0}, {14.0, 1.0, 1.5}};
+  RouteProgress r;
+  r.reset(w.data(), 3, w[0], 0.0, 6.0);
+  ASSERT_EQ(r.count(), 5);
+  EXPECT_NEAR(r.at(1).x, 14.0 / 3.0, 1e-12);
+  EXPECT_NEAR(r.at(2).x, 28.0 / 3.0, 1e-12);
+  EXPECT_DOUBLE_EQ(r.at(1).yaw, 0.0);
+  EXPECT_DOUBLE_EQ(r.at(3).x, 14.0);           // original waypoints kept, in order
+  EXPECT_DOUBLE_EQ(r.at(4).yaw, 1.5);          // the goal pose unchanged
+  EXPECT_NEAR(r.remaining(w[0]), 15.0, 1e-9);  // same route length
+  RouteProgress unsplit;
+  unsplit.reset(w.data(), 3, w[0], 0.0);
+  EXPECT_EQ(unsplit.count(), 3);
+}
+
+TEST(RouteProgress, SplittingNeverDropsAnOriginalWaypointAtCapacity) {
+  // 200 legs of 10 m would need 400 points split at 6 m: only the first ones are split, every
+  // original waypoint (and the goal) stays.
+  std::vector<Pose2> w;
+  for (int i = 0; i <= 200; ++i) w.push_back({10.0 * i, 0.0, 0.0});
+  RouteProgress r;
+  r.reset(w.data(), static_cast<int>(w.size()), w[0], 0.0, 6.0);
+  EXPECT_EQ(r.count(), kMaxTelemetryRoute);
+  EXPECT_DOUBLE_EQ(r.at(r.count() - 1).x, 2000.0);
+  int originals = 0;
+  for (int i = 0; i < r.count(); ++i) originals += std::fmod(r.at(i).x, 10.0) == 0.0 ? 1 : 0;
+  EXPECT_EQ(originals, 201);
+}
+
 // --- the state machine alone ---
 
 TEST(StallRecovery, StallStartsAReplanAndTheRouteSetsTheTurnHeading) {
