@@ -16,7 +16,7 @@ if(TARGET safenav_server)
   add_executable(server_recovery_test recovery_test.cpp)
   target_link_libraries(server_recovery_test PRIVATE safenav_server GTest::gmock_main)
   gtest_discover_tests(server_recovery_test PROPERTIES LABELS "server;unit" DISCOVERY_TIMEOUT 60)
-  # depot_long.yaml offline on seeds 1..20 (1, 13, 15 under sanitizers): one ctest per seed.
+  # depot_long.yaml offline on seeds 1..20 (1, 13, 15, 16 under sanitizers): one ctest per seed.
   add_executable(server_depot_mission_test depot_mission_test.cpp)
   target_link_libraries(server_depot_mission_test PRIVATE safenav_server GTest::gtest_main)
   gtest_discover_tests(server_depot_mission_test PROPERTIES LABELS "server;integration" TIMEOUT 120 DISCOVERY_TIMEOUT 60)

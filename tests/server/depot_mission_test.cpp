@@ -2,7 +2,8 @@
 // map) offline on every seed 1..20: every goal reached, no collision, zero violations of z_safe
 // against the simulator's TRUE geometry. The true clearance the report counts is re-derived here
 // by brute force over the map's blocking cells along the driven path (independent oracle).
-// Under a sanitizer only the seeds that used to deadlock or dip (1, 13, 15) run.
+// Under a sanitizer only the seeds that used to deadlock or dip (1, 13, 15) and the one that
+// needs the most recoveries now (16) run.
 
 #include <gtest/gtest.h>
 
@@ -92,7 +93,7 @@ TEST_P(DepotMission, EveryGoalReachedWithZeroTrueViolations) {
 }
 
 #ifdef SAFENAV_TEST_SANITIZED
-INSTANTIATE_TEST_SUITE_P(FormerlyFailingSeeds, DepotMission, ::testing::Values(1u, 13u, 15u));
+INSTANTIATE_TEST_SUITE_P(FormerlyFailingSeeds, DepotMission, ::testing::Values(1u, 13u, 15u, 16u));
 #else
 INSTANTIATE_TEST_SUITE_P(Seeds1To20, DepotMission, ::testing::Range(1u, 21u));
 #endif
