@@ -7,6 +7,7 @@ add_library(safenav_controller STATIC
   clf.cpp
   cbf.cpp
   obstacles.cpp
+  obstacle_tracker.cpp
   qp_problem.cpp
   controller.cpp
   route_follower.cpp

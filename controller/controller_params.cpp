@@ -73,6 +73,32 @@ const ParamField kFields[] = {
             "one obstacle row each"),
     real("scan_influence_range", &P::scan_influence_range, 0.1, 30.0, "m",
          "laser points farther than this are ignored"),
+    integer("track_obstacles", &P::track_obstacles, 0, 1, "",
+            "1: track small moving clusters of the scan and give their barrier rows the "
+            "velocity (0: every obstacle is static)"),
+    real("track_cluster_gap", &P::track_cluster_gap, 0.01, 2.0, "m",
+         "consecutive laser returns farther apart than this start a new cluster"),
+    real("track_max_cluster_width", &P::track_max_cluster_width, 0.05, 5.0, "m",
+         "wider clusters are static structure (walls) and are not tracked"),
+    real("track_range", &P::track_range, 0.1, 60.0, "m",
+         "clusters farther than this are not tracked"),
+    real("track_gate", &P::track_gate, 0.01, 5.0, "m",
+         "a cluster farther than this from a track's prediction cannot update it"),
+    real("track_acceleration_noise", &P::track_acceleration_noise, 0.001, 50.0, "m/s^2",
+         "process noise of the constant-velocity filter (std of the acceleration)"),
+    real("track_measurement_noise", &P::track_measurement_noise, 0.001, 1.0, "m",
+         "std of a cluster centre estimate"),
+    integer("track_confirm_hits", &P::track_confirm_hits, 1, 32, "",
+            "a track is confirmed after this many matches ..."),
+    integer("track_confirm_window", &P::track_confirm_window, 1, 32, "",
+            "... within this many consecutive scans"),
+    integer("track_max_misses", &P::track_max_misses, 0, 1000, "",
+            "a track is deleted after more consecutive scans without a match"),
+    real("track_min_speed", &P::track_min_speed, 0.0, 5.0, "m/s",
+         "noise floor: tracks slower than this give velocity 0"),
+    integer("track_velocity_policy", &P::track_velocity_policy, 0, 1, "",
+            "0: rows get the full estimated velocity; 1: only its component toward the robot "
+            "(a wrong 'moving away' estimate cannot remove caution)"),
     real("waypoint_pass_radius", &P::waypoint_pass_radius, 0.05, 5.0, "m",
          "an intermediate waypoint counts as passed within this radius"),
     real("stuck_timeout", &P::stuck_timeout, 0.5, 120.0, "s",
@@ -127,6 +153,11 @@ std::vector<std::string> validation_errors(const ControllerParams& p) {
     errors.push_back(
         "clf_alpha_min = " + format_number(p.clf_alpha_min) +
         " 1/s is invalid: must be <= clf_alpha_max = " + format_number(p.clf_alpha_max) + " 1/s");
+  }
+  if (p.track_confirm_hits > p.track_confirm_window) {
+    errors.push_back(
+        "track_confirm_hits = " + format_number(p.track_confirm_hits) +
+        " is invalid: must be <= track_confirm_window = " + format_number(p.track_confirm_window));
   }
   if (p.waypoint_pass_radius <= p.goal_position_tolerance) {
     errors.push_back("waypoint_pass_radius = " + format_number(p.waypoint_pass_radius) +

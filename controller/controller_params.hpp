@@ -58,6 +58,19 @@ struct ControllerParams {
   // Obstacle extraction from the laser scan.
   int scan_sectors{32};              ///< [-] angular sectors, one obstacle row each
   double scan_influence_range{4.0};  ///< [m] points farther than this are ignored
+  // Moving-obstacle tracker (obstacle_tracker.hpp; docs/controller.md §3.2).
+  int track_obstacles{0};                ///< [-] 1: tracked velocities enter the barrier rows
+  double track_cluster_gap{0.20};        ///< [m] gap between returns that splits clusters
+  double track_max_cluster_width{0.80};  ///< [m] wider clusters are static (walls)
+  double track_range{8.0};               ///< [m] clusters farther than this are not tracked
+  double track_gate{0.50};               ///< [m] association gate around a prediction
+  double track_acceleration_noise{2.0};  ///< [m/s^2] process noise of the CV filter
+  double track_measurement_noise{0.05};  ///< [m] std of a cluster centre
+  int track_confirm_hits{3};             ///< [-] M hits ...
+  int track_confirm_window{5};           ///< [-] ... in N scans confirm a track
+  int track_max_misses{4};               ///< [-] consecutive misses before deletion
+  double track_min_speed{0.15};          ///< [m/s] slower tracks report velocity 0
+  int track_velocity_policy{1};          ///< [-] 0 full velocity, 1 approach component only
   // Route following.
   double waypoint_pass_radius{0.5};  ///< [m] an intermediate waypoint counts as passed here
   double stuck_timeout{6.0};         ///< [s] no progress for this long reports Stuck

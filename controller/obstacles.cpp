@@ -6,8 +6,10 @@
 
 namespace safenav::controller {
 
-ObstacleSet extract_obstacles(const ScanView& scan, const ExtractionSettings& settings) {
+ObstacleSet extract_obstacles(const ScanView& scan, const ExtractionSettings& settings,
+                              RowBeams* beams) {
   ObstacleSet out;
+  if (beams != nullptr) beams->fill(-1);
   const std::size_t n = scan.ranges.size();
   const int sectors = std::clamp(settings.sectors, 1, kMaxObstacles);
   if (n == 0 || !std::isfinite(scan.angle_min) || !std::isfinite(scan.angle_increment) ||
@@ -42,6 +44,9 @@ ObstacleSet extract_obstacles(const ScanView& scan, const ExtractionSettings& se
     const double angle = scan.angle_min + scan.angle_increment * static_cast<double>(best_index[k]);
     const double sx = best_range[k] * std::cos(angle);
     const double sy = best_range[k] * std::sin(angle);
+    if (beams != nullptr && out.size < kMaxObstacles) {
+      (*beams)[static_cast<std::size_t>(out.size)] = static_cast<int>(best_index[k]);
+    }
     out.push({scan.sensor_pose.x + cs * sx - sn * sy, scan.sensor_pose.y + sn * sx + cs * sy,
               settings.point_radius, 0.0, 0.0});
   }

@@ -56,9 +56,15 @@ struct ExtractionSettings {
   double point_radius{0.02};    ///< [m] radius given to each kept point
 };
 
+/// Beam index (into ScanView::ranges) of each row, in the rows' order: lets the tracker give
+/// the rows lying on a tracked cluster its velocity.
+using RowBeams = std::array<int, kMaxObstacles>;
+
 /// Keeps the nearest return of each angular sector (at most min(sectors, kMaxObstacles)
 /// obstacles, velocity zero). Sectors without a return produce nothing. A malformed view
-/// (non-finite angles, zero increment) yields an empty set.
-ObstacleSet extract_obstacles(const ScanView& scan, const ExtractionSettings& settings);
+/// (non-finite angles, zero increment) yields an empty set. If `beams` is given, (*beams)[i]
+/// is the beam of row i (entries past the set's size are -1).
+ObstacleSet extract_obstacles(const ScanView& scan, const ExtractionSettings& settings,
+                              RowBeams* beams = nullptr);
 
 }  // namespace safenav::controller

@@ -1,9 +1,12 @@
 #include "controller/tools/sim_world.hpp"
 
+#include "controller/obstacle_tracker.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <random>
 
 namespace safenav::controller::sim {
@@ -66,6 +69,10 @@ EpisodeResult run_episode(const Episode& ep) {
   const LaserSpec laser;
   std::vector<float> ranges;
   const ExtractionSettings extraction{p.scan_sectors, p.scan_influence_range, p.point_radius};
+  // As the server runs it (navigator.cpp): the tracker sees every scan with the pose at it.
+  std::optional<ObstacleTracker> tracker;
+  if (p.track_obstacles != 0) tracker.emplace(tracker_settings(p));
+  RowBeams beams;
   EpisodeResult result;
   result.min_clearance = true_clearance(base.pose(), p.robot_radius, circles);
   result.min_clearance_moving = std::numeric_limits<double>::infinity();
@@ -80,7 +87,11 @@ EpisodeResult run_episode(const Episode& ep) {
     in.pose = base.pose();
     in.velocity = base.velocity();
     in.goal = ep.goal;
-    in.obstacles = extract_obstacles(view, extraction);
+    in.obstacles = extract_obstacles(view, extraction, &beams);
+    if (tracker) {
+      tracker->update(view, base.pose(), k * T);
+      tracker->annotate(in.obstacles, beams);
+    }
     if (ep.give_obstacle_velocity) {
       // A perfect tracker: each point takes the velocity of the circle it lies on.
       const double c = std::cos(base.pose().yaw);

@@ -41,6 +41,7 @@ struct Episode {
   ControllerParams params;
   double time_limit{60.0};             ///< [s]
   bool give_obstacle_velocity{false};  ///< tag scan points with the true circle velocity
+                                       ///< (overrides params.track_obstacles' estimates)
   bool record_path{false};
 };
 
