@@ -1,13 +1,17 @@
 // One full controller step as the control loop runs it: a 1081-beam scan is reduced to N
 // obstacle rows (N = number of sectors), then Controller::step builds and solves the QP.
+// BM_ObstacleTracker: the moving-obstacle tracker alone on the same room with four walkers;
+// BM_ControllerStepTracked: rows -> tracker -> Controller::step, as the navigator runs it.
 //   build/bench/bench_controller --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include "controller/controller.hpp"
+#include "controller/obstacle_tracker.hpp"
 #include "controller/obstacles.hpp"
 
 using namespace safenav::controller;
@@ -23,6 +27,35 @@ std::vector<float> room_scan() {
     ranges[i] = static_cast<float>(2.2 + 0.8 * std::sin(0.013 * t) * std::cos(0.031 * t));
   }
   return ranges;
+}
+
+constexpr double kAngleMin = -2.35619449;     // [rad] UTM-30LX
+constexpr double kIncrement = 0.00436332313;  // [rad]
+
+/// The room with four person-sized discs (radius 0.25 m) in front of it, each shifted by
+/// `walked` [m] sideways: consecutive frames are people walking at walked / 25 ms.
+std::vector<float> room_with_people(double walked) {
+  std::vector<float> ranges = room_scan();
+  const double centres[4][2] = {{1.2, -0.8}, {1.0, 0.6}, {0.6, -1.1}, {-0.2, 1.3}};
+  for (const auto& c : centres) {
+    const double cx = c[0] + walked, cy = c[1] - walked;
+    for (std::size_t i = 0; i < ranges.size(); ++i) {
+      const double a = kAngleMin + kIncrement * static_cast<double>(i);
+      const double b = cx * std::cos(a) + cy * std::sin(a);
+      const double disc = b * b - (cx * cx + cy * cy - 0.25 * 0.25);
+      if (disc >= 0.0 && b - std::sqrt(disc) > 0.0) {
+        ranges[i] = std::min(ranges[i], static_cast<float>(b - std::sqrt(disc)));
+      }
+    }
+  }
+  return ranges;
+}
+
+/// 40 frames of the walkers at 1 m/s (25 mm per 25 ms scan), replayed in a loop.
+std::vector<std::vector<float>> walking_frames() {
+  std::vector<std::vector<float>> frames;
+  for (int k = 0; k < 40; ++k) frames.push_back(room_with_people(0.025 * k));
+  return frames;
 }
 
 void BM_ControllerStep(benchmark::State& state) {
@@ -56,6 +89,60 @@ void BM_ExtractObstaclesOnly(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(extract_obstacles(scan, extraction));
 }
 BENCHMARK(BM_ExtractObstaclesOnly)->Arg(32)->Unit(benchmark::kMicrosecond);
+
+void BM_ObstacleTracker(benchmark::State& state) {
+  const auto frames = walking_frames();
+  ObstacleTracker tracker(TrackerSettings{});
+  RowBeams beams;
+  double t = 0.0;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const ScanView scan{frames[k % frames.size()], kAngleMin, kIncrement, 0.023, 30.0, {}};
+    if (++k % frames.size() == 0) tracker.reset();  // the replay jumps back: start over
+    ObstacleSet rows = extract_obstacles(scan, {32, 4.0, 0.02}, &beams);
+    t += 0.025;
+    tracker.update(scan, {}, t);
+    tracker.annotate(rows, beams);
+    benchmark::DoNotOptimize(rows);
+  }
+  state.counters["tracks"] = static_cast<double>(tracker.tracks().size());
+  state.counters["small_clusters"] = tracker.stats().small_clusters;
+}
+BENCHMARK(BM_ObstacleTracker)->Unit(benchmark::kMicrosecond);
+
+void BM_ControllerStepTracked(benchmark::State& state) {
+  const auto frames = walking_frames();
+  const ControllerParams params;
+  Controller controller(params);
+  ObstacleTracker tracker(tracker_settings(params));
+  const ExtractionSettings extraction{params.scan_sectors, params.scan_influence_range,
+                                      params.point_radius};
+  RowBeams beams;
+  ControlInput in;
+  in.pose = {0.0, 0.0, 0.0};
+  in.velocity = {0.5, 0.1};
+  in.goal = {6.0, 1.0, 0.0};
+  double t = 0.0;
+  std::size_t k = 0;
+  int moving_rows = 0;
+  for (auto _ : state) {
+    const ScanView scan{frames[k % frames.size()], kAngleMin, kIncrement, 0.023, 30.0, {}};
+    if (++k % frames.size() == 0) tracker.reset();
+    in.obstacles = extract_obstacles(scan, extraction, &beams);
+    t += 0.025;
+    tracker.update(scan, in.pose, t);
+    tracker.annotate(in.obstacles, beams);
+    const ControlOutput out = controller.step(in);
+    benchmark::DoNotOptimize(out.command);
+    if (out.status != ControlStatus::Ok && out.status != ControlStatus::Infeasible) {
+      state.SkipWithError("controller step failed");
+    }
+    moving_rows = 0;
+    for (const Obstacle& o : in.obstacles.view()) moving_rows += o.vx != 0.0 || o.vy != 0.0;
+  }
+  state.counters["rows_with_velocity"] = moving_rows;
+}
+BENCHMARK(BM_ControllerStepTracked)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -59,7 +59,7 @@ struct ControllerParams {
   int scan_sectors{32};              ///< [-] angular sectors, one obstacle row each
   double scan_influence_range{4.0};  ///< [m] points farther than this are ignored
   // Moving-obstacle tracker (obstacle_tracker.hpp; docs/controller.md §3.2).
-  int track_obstacles{0};                ///< [-] 1: tracked velocities enter the barrier rows
+  int track_obstacles{1};                ///< [-] 1: tracked velocities enter the barrier rows
   double track_cluster_gap{0.20};        ///< [m] gap between returns that splits clusters
   double track_max_cluster_width{0.80};  ///< [m] wider clusters are static (walls)
   double track_range{8.0};               ///< [m] clusters farther than this are not tracked

@@ -173,12 +173,10 @@ int ObstacleTracker::segment(const ScanView& scan, const Pose2& odom_pose) {
     const float r = scan.ranges[static_cast<std::size_t>(i)];
     return std::isfinite(r) && r >= scan.range_min && r <= max_range;
   };
-  auto point = [&](int i, double* px, double* py) {
-    const double r = scan.ranges[static_cast<std::size_t>(i)];
-    const double a = scan.angle_min + scan.angle_increment * i;
-    *px = r * std::cos(a);
-    *py = r * std::sin(a);
-  };
+  // Beam directions by rotating the previous one (no sin/cos per beam; the drift over a few
+  // thousand beams is ~1e-13).
+  const double ci = std::cos(scan.angle_increment), si = std::sin(scan.angle_increment);
+  double ux = std::cos(scan.angle_min), uy = std::sin(scan.angle_min);
 
   // The open cluster, in the sensor frame.
   int first = -1, last = -1, count = 0;
@@ -224,9 +222,13 @@ int ObstacleTracker::segment(const ScanView& scan, const Pose2& odom_pose) {
   };
 
   for (int i = 0; i < n; ++i) {
+    const double bx = ux, by = uy;  // direction of beam i
+    const double next_ux = ux * ci - uy * si;
+    uy = ux * si + uy * ci;
+    ux = next_ux;
     if (!valid(i)) continue;
-    double px, py;
-    point(i, &px, &py);
+    const double range = scan.ranges[static_cast<std::size_t>(i)];
+    const double px = range * bx, py = range * by;
     const bool joins = first >= 0 && i - last - 1 <= tuning::kMaxSkippedBeams &&
                        std::hypot(px - last_x, py - last_y) <= settings_.cluster_gap;
     if (!joins) {

@@ -50,6 +50,8 @@ struct TrackerSettings {
   double min_speed{0.15};           ///< [m/s] noise floor: slower tracks report velocity 0
   double max_scan_gap{0.5};         ///< [s] a longer gap between scans restarts the tracker
   int velocity_policy{static_cast<int>(VelocityPolicy::ApproachOnly)};
+
+  bool operator==(const TrackerSettings&) const = default;
 };
 
 /// The tracker's settings implied by the controller parameters (track_* fields).

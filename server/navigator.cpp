@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "controller/controller.hpp"
+#include "controller/obstacle_tracker.hpp"
 #include "controller/obstacles.hpp"
 #include "server/route_progress.hpp"
 
@@ -67,8 +68,11 @@ constexpr double kViolationTolerance = 1e-3;
 }  // namespace
 
 struct Navigator::Impl {
-  explicit Impl(const controller::ControllerParams& p) : controller(p) {}
+  explicit Impl(const controller::ControllerParams& p)
+      : controller(p), tracker(controller::tracker_settings(p)) {}
   controller::Controller controller;
+  controller::ObstacleTracker tracker;
+  controller::RowBeams row_beams{};
   RouteProgress route;
   controller::ControlOutput last_output;
   controller::ObstacleSet obstacles;
@@ -118,6 +122,9 @@ bool Navigator::mission_done() const {
 void Navigator::set_params(const ServerParams& params) {
   params_ = params;
   impl_->controller.set_params(params.controller);
+  const controller::TrackerSettings tracking = controller::tracker_settings(params.controller);
+  if (!(tracking == impl_->tracker.settings()))
+    impl_->tracker = controller::ObstacleTracker(tracking);
 }
 
 void Navigator::halt(NavState state) {
@@ -313,15 +320,25 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   }
 
   impl_->obstacles = {};
+  controller::ScanView view;
   if (scan_ok) {
-    controller::ScanView view;
     view.ranges = {scan->ranges.data(), scan->ranges.size()};
     view.angle_min = scan->angle_min;
     view.angle_increment = scan->angle_increment;
     view.range_min = scan->range_min;
     view.range_max = scan->range_max;
     view.sensor_pose = config_.laser_mount;
-    impl_->obstacles = controller::extract_obstacles(view, extraction(cp));
+    impl_->obstacles = controller::extract_obstacles(view, extraction(cp), &impl_->row_beams);
+  }
+  if (scan_ok && base_ok && cp.track_obstacles != 0) {
+    // Moving obstacles get their velocity. The tracker needs base_link in odom when the scan
+    // was taken: odometry is newer (or older) by base.stamp - scan->stamp, same host clock.
+    const Pose2 at_scan =
+        controller::extrapolate_pose(base.odom_pose, base.velocity, scan->stamp - base.stamp);
+    impl_->tracker.update(view, at_scan, scan->stamp);  // a repeated scan changes nothing
+    impl_->tracker.annotate(impl_->obstacles, impl_->row_beams);
+  } else {
+    impl_->tracker.reset();  // no stale velocities once scans or odometry come back
   }
 
   controller::ControlOutput& out = impl_->last_output;
@@ -408,7 +425,9 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   for (int i = 0; i < f.obstacle_count; ++i) {
     const auto& o = impl_->obstacles.items[static_cast<std::size_t>(i)];
     const Pose2 m = compose(pose_, Pose2{o.x, o.y, 0.0});
-    f.obstacles[static_cast<std::size_t>(i)] = {m.x, m.y, o.radius};
+    const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
+    f.obstacles[static_cast<std::size_t>(i)] = {m.x, m.y, o.radius, c * o.vx - s * o.vy,
+                                                s * o.vx + c * o.vy};
   }
   if (scan != nullptr && scan->sequence + 1 != last_scan_seq_) {
     last_scan_seq_ = scan->sequence + 1;

@@ -62,7 +62,7 @@ nlohmann::json state_message(const TelemetryFrame& f, bool with_scan) {
   nlohmann::json obstacles = nlohmann::json::array();
   for (int i = 0; i < f.obstacle_count; ++i) {
     const auto& o = f.obstacles[static_cast<std::size_t>(i)];
-    obstacles.push_back({o.x, o.y, o.radius});
+    obstacles.push_back({o.x, o.y, o.radius, o.vx, o.vy});
   }
   m["obstacles"] = std::move(obstacles);
   if (with_scan && f.scan_seq != 0) {

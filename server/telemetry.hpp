@@ -31,6 +31,8 @@ struct ObstacleRow {
   double x{0.0};       ///< [m] map frame
   double y{0.0};       ///< [m] map frame
   double radius{0.0};  ///< [m]
+  double vx{0.0};      ///< [m/s] velocity the QP used (tracked, after the policy), map axes
+  double vy{0.0};      ///< [m/s]
 };
 
 struct TelemetryFrame {

@@ -611,3 +611,35 @@ TEST(ExtrapolatePose, MatchesAFineEulerIntegrationForwardAndBackward) {
     }
   }
 }
+
+TEST(ObstacleTracker, TrackedWalkerIsAtLeastAsSafeAsStaticPointsInClosedLoop) {
+  // A representative subset of safenav_walking_person (docs/controller.md §9): a person at
+  // 0.75 m/s crosses the robot's path, 26 crossing times and sides. With the robot's own
+  // tracker no run may lose clearance while the robot drives (the static-point controller
+  // does in 12 of 26), and no more runs may lose it at all than without velocities.
+  int below_static = 0, below_tracked = 0, moving_tracked = 0, runs = 0;
+  for (double cross_time = 3.0; cross_time <= 9.0; cross_time += 0.5) {
+    for (double side : {-1.0, 1.0}) {
+      for (int track : {0, 1}) {
+        sim::Episode ep;
+        ep.start = {0, 0, 0};
+        ep.goal = {8, 0, 0};
+        ep.time_limit = 40.0;
+        ep.params.track_obstacles = track;
+        ep.circles = {{4.0, -side * 0.75 * cross_time, 0.25, 0.0, side * 0.75}};
+        const sim::EpisodeResult r = sim::run_episode(ep);
+        EXPECT_TRUE(r.reached) << "cross_time " << cross_time << " side " << side;
+        EXPECT_EQ(r.failed_steps, 0);
+        (track ? below_tracked : below_static) += r.violated;
+        if (track) {
+          moving_tracked += r.min_clearance_moving < ep.params.z_safe - sim::kClearanceTolerance;
+        }
+      }
+      ++runs;
+    }
+  }
+  EXPECT_EQ(runs, 26);
+  EXPECT_EQ(moving_tracked, 0);
+  EXPECT_LE(below_tracked, below_static);
+  EXPECT_GT(below_static, 0);  // the scenario is hard enough to show a difference
+}
