@@ -178,6 +178,8 @@ int ObstacleTracker::segment(const ScanView& scan, const Pose2& odom_pose) {
   const double ci = std::cos(scan.angle_increment), si = std::sin(scan.angle_increment);
   double ux = std::cos(scan.angle_min), uy = std::sin(scan.angle_min);
 
+  const double gap2 = settings_.cluster_gap * settings_.cluster_gap;
+
   // The open cluster, in the sensor frame.
   int first = -1, last = -1, count = 0;
   double sum_x = 0, sum_y = 0, min_x = 0, max_x = 0, min_y = 0, max_y = 0, last_x = 0, last_y = 0;
@@ -213,7 +215,7 @@ int ObstacleTracker::segment(const ScanView& scan, const Pose2& odom_pose) {
     // Full: the nearest clusters matter most, replace the farthest if this one is nearer.
     ++stats_.dropped_clusters;
     const double ox = odom_from_sensor.x, oy = odom_from_sensor.y;
-    auto far = [&](const Cluster& k) { return std::hypot(k.x - ox, k.y - oy); };
+    auto far = [&](const Cluster& k) { return (k.x - ox) * (k.x - ox) + (k.y - oy) * (k.y - oy); };
     Cluster* farthest = &clusters_[0];
     for (Cluster& k : clusters_) {
       if (far(k) > far(*farthest)) farthest = &k;
@@ -230,7 +232,7 @@ int ObstacleTracker::segment(const ScanView& scan, const Pose2& odom_pose) {
     const double range = scan.ranges[static_cast<std::size_t>(i)];
     const double px = range * bx, py = range * by;
     const bool joins = first >= 0 && i - last - 1 <= tuning::kMaxSkippedBeams &&
-                       std::hypot(px - last_x, py - last_y) <= settings_.cluster_gap;
+                       (px - last_x) * (px - last_x) + (py - last_y) * (py - last_y) <= gap2;
     if (!joins) {
       if (first >= 0) close(i);
       occluded_start = i == 0 || (last >= 0 && i - last - 1 <= tuning::kMaxSkippedBeams &&
