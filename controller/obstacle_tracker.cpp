@@ -280,10 +280,10 @@ void ObstacleTracker::predict(double dt) {
 
 void ObstacleTracker::associate() {
   // Gated global nearest neighbour: every (track, cluster) pair inside the gate, closest first.
-  struct Pair {
-    double distance;
-    int track;
-    int cluster;
+  struct Pair {  // 8 bytes: the 2048 candidates take 16 KiB of stack
+    float distance;
+    std::int16_t track;
+    std::int16_t cluster;
   };
   std::array<Pair, static_cast<std::size_t>(kMaxTracks) * kMaxClusters> pairs;
   std::size_t count = 0;
@@ -292,7 +292,10 @@ void ObstacleTracker::associate() {
     for (int c = 0; c < num_clusters_; ++c) {
       const Cluster& cluster = clusters_[static_cast<std::size_t>(c)];
       const double d = std::hypot(cluster.x - track.x, cluster.y - track.y);
-      if (d <= settings_.gate) pairs[count++] = {d, t, c};
+      if (d <= settings_.gate) {
+        pairs[count++] = {static_cast<float>(d), static_cast<std::int16_t>(t),
+                          static_cast<std::int16_t>(c)};
+      }
     }
   }
   std::sort(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(count),
