@@ -12,6 +12,7 @@
 #include "controller/obstacle_tracker.hpp"
 
 using namespace safenav::controller;
+using safenav::Pose2;
 
 namespace {
 
