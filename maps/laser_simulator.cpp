@@ -15,12 +15,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 /// Cells walked exactly before the distance field is consulted again.
 constexpr int kWalkCells = 16;
-/// Beams traced at once, interleaved step by step: each beam's steps are a chain of dependent
-/// loads from the distance field, and interleaving lets the CPU overlap 16 such chains.
-constexpr int kLanes = 16;
-/// Taken off every inherited disc radius [cells]: covers the rounding of t * chord (<= 1e-11
-/// cells on a 20000-cell map), so a jump never lands on or past a blocking cell's boundary.
-constexpr double kJumpMargin = 1e-7;
 
 void validate_noise(const LaserNoise& noise) {
   if (!std::isfinite(noise.range_stddev) || noise.range_stddev < 0.0) {
@@ -62,30 +56,15 @@ LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, 
   policy.unknown_blocks = unknown == UnknownPolicy::Blocking;
   policy.outside_blocks = false;  // beams that leave the map see nothing
   const std::vector<float> exact = distance_to_blocking(map, policy);
-  tiles_x_ = static_cast<std::size_t>((frame_.width + 7) / 8);
-  blocking_bits_.assign(tiles_x_ * static_cast<std::size_t>((frame_.height + 7) / 8), 0);
-  constexpr int kBlock = 1 << kBlockShift;
-  blocks_x_ = static_cast<std::size_t>((frame_.width + kBlock - 1) / kBlock);
-  distance_.assign(blocks_x_ * static_cast<std::size_t>((frame_.height + kBlock - 1) / kBlock),
-                   255);
-  for (int row = 0; row < frame_.height; ++row) {
-    for (int col = 0; col < frame_.width; ++col) {
-      // Free cells are at least one cell from a blocking one, so only blocking cells give 0.
-      const float e = exact[frame_.index(col, row)];
-      const auto d = static_cast<std::uint8_t>(std::min(255.0f, std::floor(e)));
-      std::uint8_t& block = distance_[static_cast<std::size_t>(row >> kBlockShift) * blocks_x_ +
-                                      static_cast<std::size_t>(col >> kBlockShift)];
-      block = std::min(block, d);
-      if (d == 0) blocking_bits_[tile_index(col, row)] |= std::uint64_t{1} << tile_bit(col, row);
-    }
+  distance_.resize(exact.size());
+  for (std::size_t i = 0; i < exact.size(); ++i) {
+    // Free cells are at least one cell from a blocking one, so only blocking cells get 0.
+    distance_[i] = static_cast<std::uint8_t>(std::min(255.0f, std::floor(exact[i])));
   }
   for (int i = 0; i < geometry_.beams(); ++i) {
     beam_cos_.push_back(std::cos(geometry_.angle_of(geometry_.first_step + i)));
     beam_sin_.push_back(std::sin(geometry_.angle_of(geometry_.first_step + i)));
   }
-  chord_per_cell_ = 2.0 * std::sin(0.5 * geometry_.angle_increment()) * (1.0 + 1e-9);
-  lanes_.resize(static_cast<std::size_t>(std::min(kLanes, geometry_.beams())));
-  hits_.resize(static_cast<std::size_t>(geometry_.beams()));
 }
 
 void LaserSimulator::set_noise(const LaserNoise& noise) {
@@ -112,16 +91,7 @@ void LaserSimulator::start_ray(Ray& ray, double ox, double oy, double ux, double
 // distance(c) - sqrt(2) cells (half a diagonal for the point's offset from c's centre, half for
 // the blocking cell's extent), so stepping that far cannot skip one. Near obstacles the ray
 // walks the grid cell by cell (Amanatides & Woo) and ends at the exact entry distance.
-void LaserSimulator::prefetch(const Ray& ray) const {
-  if (!(ray.t <= ray.t1)) return;
-  const int col = std::clamp(static_cast<int>(ray.ox + ray.t * ray.ux), 0, frame_.width - 1);
-  const int row = std::clamp(static_cast<int>(ray.oy + ray.t * ray.uy), 0, frame_.height - 1);
-  __builtin_prefetch(&distance_[static_cast<std::size_t>(row >> kBlockShift) * blocks_x_ +
-                                static_cast<std::size_t>(col >> kBlockShift)]);
-  __builtin_prefetch(&blocking_bits_[tile_index(col, row)]);
-}
-
-void LaserSimulator::advance(Ray& ray, Chain* chain) const {
+void LaserSimulator::advance(Ray& ray) const {
   if (ray.t > ray.t1) {
     ray.active = false;
     return;
@@ -131,27 +101,16 @@ void LaserSimulator::advance(Ray& ray, Chain* chain) const {
   // After clipping px, py lie in [0, w] x [0, h] up to rounding, so truncation is floor.
   int col = std::clamp(static_cast<int>(px), 0, frame_.width - 1);
   int row = std::clamp(static_cast<int>(py), 0, frame_.height - 1);
-  const int d = block_distance(col, row);
-  if (d >= 2 && chain != nullptr && chain->recording) {
-    // The disc just measured is free and starts where the chain's coverage ends.
-    if (chain->size < kChainCapacity) {
-      chain->discs[chain->size++] = {ray.t, d - std::numbers::sqrt2};
-    } else {
-      chain->recording = false;  // a prefix of the coverage is still valid
-    }
-  }
+  const int d = distance_[frame_.index(col, row)];
   if (d >= 4) {  // rounded down, so d - sqrt(2) >= 2.58 cells is a safe step
     ray.t += d - std::numbers::sqrt2;
-    prefetch(ray);
     return;
   }
-  if (blocking(col, row)) {  // reached through free space: the entry is here
+  if (d == 0) {
     ray.hit = ray.t;
     ray.active = false;
     return;
   }
-  // The walk leaves the discs' coverage behind: nothing after it may join the chain.
-  if (chain != nullptr) chain->recording = false;
   const int step_x = ray.ux > 0.0 ? 1 : -1;
   const int step_y = ray.uy > 0.0 ? 1 : -1;
   const double delta_x = ray.ux != 0.0 ? 1.0 / std::abs(ray.ux) : kInf;
@@ -185,7 +144,7 @@ void LaserSimulator::advance(Ray& ray, Chain* chain) const {
 double LaserSimulator::cast_grid(double ox, double oy, double ux, double uy, double t_max) const {
   Ray ray;
   start_ray(ray, ox, oy, ux, uy, t_max);
-  while (ray.active) advance(ray, nullptr);
+  while (ray.active) advance(ray);
   return ray.hit;
 }
 
@@ -217,105 +176,53 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
   const double t_max = geometry_.range_max / frame_.resolution;
   const double cos_yaw = std::cos(pose.yaw);
   const double sin_yaw = std::sin(pose.yaw);
-  // Lane L sweeps the contiguous sector [L * per_lane, (L + 1) * per_lane) so that each beam
-  // follows its neighbour and inherits its chain; lanes advance one step each in turn.
-  const int per_lane = (beams + kLanes - 1) / kLanes;
-  for (std::size_t l = 0; l < lanes_.size(); ++l) {
-    Lane& lane = lanes_[l];
-    lane.beam = std::min(beams, static_cast<int>(l) * per_lane);
-    lane.end = std::min(beams, lane.beam + per_lane);
-    lane.chain.size = 0;
-    lane.ray.active = false;
-    if (lane.beam < lane.end) start_lane_beam(lane, o.x, o.y, t_max, cos_yaw, sin_yaw);
-  }
-  for (bool any = true; any;) {
-    any = false;
-    for (Lane& lane : lanes_) {
-      if (lane.beam >= lane.end) continue;
-      any = true;
-      if (!lane.ray.active) {
-        hits_[static_cast<std::size_t>(lane.beam)] = lane.ray.hit;
-        if (++lane.beam >= lane.end) continue;
-        start_lane_beam(lane, o.x, o.y, t_max, cos_yaw, sin_yaw);
-        if (!lane.ray.active) continue;
-      }
-      advance(lane.ray, &lane.chain);
-    }
-  }
-
-  // People, noise and range limits, in beam order (the noise sequence depends on the seed only).
   const double dt = geometry_.time_increment();
-  for (int i = 0; i < beams; ++i) {
-    const std::size_t b = static_cast<std::size_t>(i);
-    double range = hits_[b] * frame_.resolution;
-    if (!people.empty()) {
-      const double cos_a = cos_yaw * beam_cos_[b] - sin_yaw * beam_sin_[b];
-      const double sin_a = sin_yaw * beam_cos_[b] + cos_yaw * beam_sin_[b];
+  // Rays are traced in batches, interleaved step by step: one ray's steps form a chain of
+  // dependent memory loads, and interleaving lets the CPU overlap several chains.
+  constexpr int kBatch = 16;
+  Ray rays[kBatch];
+  double cos_a[kBatch];
+  double sin_a[kBatch];
+  for (int first = 0; first < beams; first += kBatch) {
+    const int n = std::min(kBatch, beams - first);
+    for (int k = 0; k < n; ++k) {
+      const std::size_t i = static_cast<std::size_t>(first + k);
+      cos_a[k] = cos_yaw * beam_cos_[i] - sin_yaw * beam_sin_[i];
+      sin_a[k] = sin_yaw * beam_cos_[i] + cos_yaw * beam_sin_[i];
+      // The same direction in the grid frame (rotated by -origin.yaw).
+      const double gux = frame_.cos_yaw * cos_a[k] + frame_.sin_yaw * sin_a[k];
+      const double guy = -frame_.sin_yaw * cos_a[k] + frame_.cos_yaw * sin_a[k];
+      start_ray(rays[k], o.x, o.y, gux, guy, t_max);
+    }
+    for (bool any = true; any;) {
+      any = false;
+      for (int k = 0; k < n; ++k) {
+        if (rays[k].active) {
+          advance(rays[k]);
+          any = true;
+        }
+      }
+    }
+    for (int k = 0; k < n; ++k) {
+      const int i = first + k;
+      double range = rays[k].hit * frame_.resolution;
       const double tau = i * dt;
       for (const MovingCircle& p : people) {
-        range = std::min(range, ray_circle(pose.x, pose.y, cos_a, sin_a, p.x + p.vx * tau,
+        range = std::min(range, ray_circle(pose.x, pose.y, cos_a[k], sin_a[k], p.x + p.vx * tau,
                                            p.y + p.vy * tau, p.radius));
       }
-    }
-    if (std::isfinite(range)) {
-      if (noise_.dropout_probability > 0.0 && rng_.uniform() < noise_.dropout_probability) {
-        range = kInf;
-      } else if (noise_.range_stddev > 0.0) {
-        range += noise_.range_stddev * gaussian_(rng_);
+      if (std::isfinite(range)) {
+        if (noise_.dropout_probability > 0.0 && rng_.uniform() < noise_.dropout_probability) {
+          range = kInf;
+        } else if (noise_.range_stddev > 0.0) {
+          range += noise_.range_stddev * gaussian_(rng_);
+        }
       }
+      ranges_out[static_cast<std::size_t>(i)] =
+          (range >= geometry_.range_min && range <= geometry_.range_max) ? static_cast<float>(range)
+                                                                         : kNoReturn;
     }
-    ranges_out[b] = (range >= geometry_.range_min && range <= geometry_.range_max)
-                        ? static_cast<float>(range)
-                        : kNoReturn;
   }
-}
-
-// Beam coherence. All beams of a scan leave the same origin o; beam i has unit direction u_i and
-// beam i + 1 is turned by the constant increment a, so at equal distance t their points are
-// |p_(i+1)(t) - p_i(t)| = t |u_(i+1) - u_i| = t * 2 sin(a / 2) = chord(t) apart. If the open disc
-// of radius r about p_i(t) holds no point of a blocking cell, the disc of radius r - chord(t)
-// about p_(i+1)(t) lies inside it and is free too; along beam i + 1 it covers the interval
-// (t - r', t + r'), r' = r - chord(t). Beam i's chain is a list of such discs whose intervals
-// cover [start_i, T] without a gap (each sphere step starts where the previous disc ends; the
-// walk ends the chain). For beam i + 1, start from covered = its own clipped start and take the
-// shrunk discs in order while t_k - r'_k <= covered (a disc with r'_k <= 0 is dropped): every
-// point of [start, covered) then lies in a free disc, so beam i + 1 starts tracing at covered
-// with no field loads before it. For discs from consecutive sphere steps (t_(k+1) = t_k + r_k)
-// the condition is exactly r_(k+1) >= chord_k + chord_(k+1). The kept discs are beam i + 1's own
-// chain, extended by its own sphere steps from covered on. Points outside the map are free
-// (beams leaving it see nothing), so clipping to the map needs no special case. The result is
-// identical to tracing from the start: the range is found by the same exact grid walk.
-bool LaserSimulator::start_lane_beam(Lane& lane, double ox, double oy, double t_max, double cos_yaw,
-                                     double sin_yaw) const {
-  if (lane.beam >= lane.end) return false;
-  const std::size_t i = static_cast<std::size_t>(lane.beam);
-  const double cos_a = cos_yaw * beam_cos_[i] - sin_yaw * beam_sin_[i];
-  const double sin_a = sin_yaw * beam_cos_[i] + cos_yaw * beam_sin_[i];
-  // The same direction in the grid frame (rotated by -origin.yaw).
-  const double gux = frame_.cos_yaw * cos_a + frame_.sin_yaw * sin_a;
-  const double guy = -frame_.sin_yaw * cos_a + frame_.cos_yaw * sin_a;
-  start_ray(lane.ray, ox, oy, gux, guy, t_max);
-  Chain& chain = lane.chain;
-  if (!lane.ray.active) {  // misses the map: nothing to inherit from this beam
-    chain.size = 0;
-    chain.recording = false;
-    return true;
-  }
-  double covered = lane.ray.t;
-  int kept = 0;
-  for (int k = 0; k < chain.size; ++k) {
-    const Disc disc = chain.discs[k];
-    const double r = disc.r - disc.t * chord_per_cell_ - kJumpMargin;
-    if (r <= 0.0) continue;
-    if (disc.t - r > covered) break;
-    chain.discs[kept++] = {disc.t, r};
-    covered = std::max(covered, disc.t + r);
-  }
-  chain.size = kept;
-  chain.recording = true;
-  lane.ray.t = covered;
-  prefetch(lane.ray);
-  return true;
 }
 
 }  // namespace safenav::maps

@@ -1,7 +1,6 @@
 #pragma once
 // A simulated Hokuyo laser on an occupancy map: exact beam/cell intersections (sphere tracing on
-// a distance field, finished by a grid walk, with free discs handed from beam to beam), moving
-// circular people, range noise and dropouts.
+// a distance field, finished by a grid walk), moving circular people, range noise and dropouts.
 
 #include <cstdint>
 #include <span>
@@ -80,19 +79,6 @@ class LaserSimulator {
   void set_noise(const LaserNoise& noise);
 
  private:
-  /// A disc free of blocking cells, centred on a beam at distance t [cells], radius r [cells].
-  struct Disc {
-    double t{0.0};
-    double r{0.0};
-  };
-  /// Free discs along one beam whose ray intervals [t - r, t + r] cover the beam contiguously
-  /// from its start: what the next beam of the same sector inherits (docs/maps.md).
-  static constexpr int kChainCapacity = 48;
-  struct Chain {
-    int size{0};
-    bool recording{false};  ///< still contiguous: sphere steps may append
-    Disc discs[kChainCapacity];
-  };
   /// A ray being traced, in grid coordinates [cells].
   struct Ray {
     double ox{0.0}, oy{0.0}, ux{0.0}, uy{0.0};
@@ -101,64 +87,24 @@ class LaserSimulator {
     double hit{0.0};  ///< result once inactive [cells]; +infinity = nothing hit
     bool active{false};
   };
-  /// One of the interleaved tracers of scan(): sweeps the beams [beam, end) of one sector.
-  struct Lane {
-    Ray ray;
-    int beam{0};
-    int end{0};
-    Chain chain;
-  };
   /// Clips a ray to the map; inactive with hit = +infinity if it misses the map.
   void start_ray(Ray& ray, double ox, double oy, double ux, double uy, double t_max) const;
-  /// One sphere-tracing step (recorded in `chain` if given) or one short exact grid walk;
-  /// clears ray.active when done.
-  void advance(Ray& ray, Chain* chain) const;
-  /// Starts `lane`'s next beam, jumping along the previous beam's chain where it is provably
-  /// free; false when the sector is done.
-  bool start_lane_beam(Lane& lane, double ox, double oy, double t_max, double cos_yaw,
-                       double sin_yaw) const;
-  /// Starts loading the field lines around the ray's current point, so that the lanes' cache
-  /// misses overlap however much work lies between their loads.
-  void prefetch(const Ray& ray) const;
+  /// One sphere-tracing step or one short exact grid walk; clears ray.active when done.
+  void advance(Ray& ray) const;
   double cast_grid(double ox, double oy, double ux, double uy, double t_max) const;
-  /// The bit field is stored in 8 x 8-cell tiles (one 64-bit word each), row-major by tile: a
-  /// beam crossing rows near a wall touches a new cache line every 8 rows, not every row.
-  std::size_t tile_index(int col, int row) const {
-    return static_cast<std::size_t>(row >> 3) * tiles_x_ + static_cast<std::size_t>(col >> 3);
-  }
-  static int tile_bit(int col, int row) { return ((row & 7) << 3) | (col & 7); }
-  bool blocking(int col, int row) const {
-    return (blocking_bits_[tile_index(col, row)] >> tile_bit(col, row)) & 1U;
-  }
-  /// Lower bound [cells] on the floored centre distance of every cell of (col, row)'s block.
-  std::uint8_t block_distance(int col, int row) const {
-    return distance_[static_cast<std::size_t>(row >> kBlockShift) * blocks_x_ +
-                     static_cast<std::size_t>(col >> kBlockShift)];
-  }
+  bool blocking(int col, int row) const { return distance_[frame_.index(col, row)] == 0; }
 
   GridFrame frame_;
   LaserGeometry geometry_;
   LaserNoise noise_;
-  /// Side of the distance field's blocks: 2^kBlockShift cells.
-  static constexpr int kBlockShift = 3;
-  /// Per block of 2^kBlockShift x 2^kBlockShift cells, the least over its cells of the distance
-  /// [cells] from the cell centre to the nearest blocking cell centre, rounded down and capped
-  /// at 255 (0 = the block holds a blocking cell). A scan is bound by the latency of these
-  /// reads, so the field is kept small: 250 kB for a 4000^2 map, where a per-cell float field
-  /// would be 64 MB.
+  /// Distance [cells] from each cell centre to the nearest blocking cell centre, rounded down
+  /// and capped at 255: a quarter of a float field's memory, so that far more of it stays in
+  /// cache (a scan is bound by the latency of these reads). 0 = blocking.
   std::vector<std::uint8_t> distance_;
-  std::size_t blocks_x_{0};  ///< blocks per block row
-  /// One bit per cell, 1 = blocking, one 64-bit word per tile: what the exact grid walk reads
-  /// (2 MB for a 4000^2 map instead of 16 MB).
-  std::vector<std::uint64_t> blocking_bits_;
-  std::size_t tiles_x_{0};        ///< tiles per tile row: ceil(width / 8)
   std::vector<double> beam_cos_;  ///< cos of each beam's angle in the laser frame
   std::vector<double> beam_sin_;  ///< sin of each beam's angle in the laser frame
-  double chord_per_cell_{0.0};    ///< |u_(i+1) - u_i| = 2 sin(increment / 2), slightly rounded up
-  std::vector<Lane> lanes_;       ///< scan()'s tracers, allocated once
-  std::vector<double> hits_;      ///< scan()'s static-map range of each beam [cells]
-  Xoshiro256pp rng_;
-  ZigguratNormal gaussian_;
+  Xoshiro256pp rng_;         ///< noise source (maps/laser_random.hpp), seeded by the constructor
+  ZigguratNormal gaussian_;  ///< N(0, 1) from rng_
 };
 
 }  // namespace safenav::maps

@@ -5,9 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <numbers>
 
+#include "maps/laser_random.hpp"
 #include "maps/laser_simulator.hpp"
 #include "test_support.hpp"
 
@@ -287,6 +289,186 @@ TEST(LaserSimulator, RejectsBadArguments) {
   g = LaserGeometry::utm_30lx();
   g.last_step = -3;
   EXPECT_THROW(g.validate(), std::invalid_argument);
+}
+
+/// Entry distance [cells] of a grid-frame ray into the first blocking cell, by walking the grid
+/// cell by cell; each boundary crossing is computed directly from its boundary index (no
+/// incremental sums, no distance field). +infinity if the ray leaves the map or passes t_max.
+double dda_entry(const OccupancyMap& map, bool unknown_blocks, double gx, double gy, double ux,
+                 double uy, double t_max) {
+  const double n[2] = {static_cast<double>(map.width()), static_cast<double>(map.height())};
+  const double p[2] = {gx, gy};
+  const double u[2] = {ux, uy};
+  double t0 = 0.0, t1 = t_max;
+  for (int a = 0; a < 2; ++a) {
+    if (u[a] == 0.0) {
+      if (p[a] < 0.0 || p[a] >= n[a]) return kInf;
+      continue;
+    }
+    const double lo = -p[a] / u[a], hi = (n[a] - p[a]) / u[a];
+    t0 = std::max(t0, std::min(lo, hi));
+    t1 = std::min(t1, std::max(lo, hi));
+  }
+  if (t0 > t1) return kInf;
+  int cell[2];
+  for (int a = 0; a < 2; ++a) {
+    const int limit = static_cast<int>(n[a]) - 1;
+    cell[a] = std::clamp(static_cast<int>(std::floor(p[a] + t0 * u[a])), 0, limit);
+  }
+  double entry = t0;
+  for (;;) {
+    const CellState st = map.at(cell[0], cell[1]);
+    if (st == CellState::Occupied || (unknown_blocks && st == CellState::Unknown)) return entry;
+    double next[2];
+    for (int a = 0; a < 2; ++a) {
+      next[a] = u[a] == 0.0 ? kInf : ((u[a] > 0.0 ? cell[a] + 1 : cell[a]) - p[a]) / u[a];
+    }
+    const int a = next[0] < next[1] ? 0 : 1;
+    cell[a] += u[a] > 0.0 ? 1 : -1;
+    entry = next[a];
+    if (entry > t1 || cell[a] < 0 || cell[a] >= static_cast<int>(n[a])) return kInf;
+  }
+}
+
+/// Every beam of many seeded random poses (a tenth of them outside the map) on real maps, with
+/// noise off, against the DDA oracle: scan() to float rounding, cast() to 1e-9 m.
+TEST(LaserSimulator, EveryBeamMatchesACellByCellWalkOnRealMaps) {
+  const std::filesystem::path shared = std::filesystem::path(SAFENAV_SHARED_DIR) / "maps";
+  const char* maps[] = {"nav2_depot/depot.yaml", "willow_garage_2010/willow-2010-02-18-0.10.yaml",
+                        "stdr_hospital_section/hospital_section.yaml"};
+  for (const char* name : maps) {
+    if (!std::filesystem::exists(shared / name)) {
+      ADD_FAILURE() << "missing shared map " << (shared / name);
+      continue;
+    }
+    const OccupancyMap map = OccupancyMap::load(shared / name);
+    for (const UnknownPolicy policy : {UnknownPolicy::Blocking, UnknownPolicy::Free}) {
+      const bool unknown_blocks = policy == UnknownPolicy::Blocking;
+      const unsigned seed = 1000u + static_cast<unsigned>(unknown_blocks);
+      SCOPED_TRACE(std::string(name) + (unknown_blocks ? " unknown blocks" : " unknown free") +
+                   ", seed " + std::to_string(seed));
+      const LaserGeometry g = LaserGeometry::utm_30lx();
+      LaserSimulator sim(map, g, {0.0, 0.0}, seed, policy);
+      std::vector<float> ranges(static_cast<std::size_t>(g.beams()));
+      std::mt19937 rng(seed);
+      std::uniform_real_distribution<double> unit(0.0, 1.0);
+      const Pose2 o = map.origin();
+      const double res = map.resolution();
+      int mismatches = 0;
+      for (int k = 0; k < 12 && mismatches < 10; ++k) {
+        Point2 p;
+        if (k % 10 == 9) {  // outside the map: beams enter it from its edge
+          const double gx = -0.2 * map.width(), gy = unit(rng) * map.height();
+          p = {o.x + res * (std::cos(o.yaw) * gx - std::sin(o.yaw) * gy),
+               o.y + res * (std::sin(o.yaw) * gx + std::cos(o.yaw) * gy)};
+        } else {
+          p = random_free_point(map, rng);
+        }
+        const Pose2 pose{p.x, p.y, (2.0 * unit(rng) - 1.0) * kPi};
+        sim.scan(pose, {}, ranges);
+        // The oracle's own map-to-grid transform.
+        const double gx = (std::cos(o.yaw) * (p.x - o.x) + std::sin(o.yaw) * (p.y - o.y)) / res;
+        const double gy = (-std::sin(o.yaw) * (p.x - o.x) + std::cos(o.yaw) * (p.y - o.y)) / res;
+        for (int i = 0; i < g.beams() && mismatches < 10; ++i) {
+          const double a = pose.yaw + (g.first_step + i - g.front_step) * 2.0 * kPi / 1440.0;
+          const double t = dda_entry(map, unknown_blocks, gx, gy, std::cos(a - o.yaw),
+                                     std::sin(a - o.yaw), g.range_max / res);
+          const double want = t * res;
+          const float got = ranges[static_cast<std::size_t>(i)];
+          const bool valid = want >= g.range_min && want <= g.range_max;
+          const double cast = sim.cast(p.x, p.y, a, g.range_max);
+          const bool scan_ok =
+              valid ? std::abs(got - want) <= 1e-6 * std::max(1.0, want) : std::isinf(got);
+          const bool cast_ok = std::isinf(want) ? std::isinf(cast) : std::abs(cast - want) < 1e-9;
+          if (!scan_ok || !cast_ok) {
+            ++mismatches;
+            ADD_FAILURE() << "pose " << pose.x << ", " << pose.y << ", " << pose.yaw << " beam "
+                          << i << ": oracle " << want << " m, scan " << got << " m, cast " << cast
+                          << " m";
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(LaserRandom, XoshiroIsSeededAndUniform) {
+  Xoshiro256pp a(7), b(7), c(8);
+  bool differs = false;
+  for (int k = 0; k < 100; ++k) {
+    const std::uint64_t x = a();
+    EXPECT_EQ(x, b());
+    differs = differs || x != c();
+  }
+  EXPECT_TRUE(differs);
+  a.reseed(7);
+  b.reseed(7);
+  EXPECT_EQ(a(), b());
+  // Uniform [0, 1): mean 1/2 and variance 1/12 within 5 standard errors of n samples.
+  const int n = 200000;
+  double sum = 0.0, sum2 = 0.0, lo = 1.0, hi = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double u = a.uniform();
+    const double v = a.uniform_positive();
+    ASSERT_TRUE(u >= 0.0 && u < 1.0) << u;
+    ASSERT_TRUE(v > 0.0 && v <= 1.0) << v;
+    sum += u;
+    sum2 += u * u;
+    lo = std::min(lo, u);
+    hi = std::max(hi, u);
+  }
+  const double mean = sum / n, var = sum2 / n - mean * mean;
+  EXPECT_NEAR(mean, 0.5, 5.0 * std::sqrt(1.0 / 12.0 / n));
+  EXPECT_NEAR(var, 1.0 / 12.0, 5.0 * std::sqrt(1.0 / 180.0 / n));  // Var((U - 1/2)^2) = 1/180
+  EXPECT_LT(lo, 1e-3);
+  EXPECT_GT(hi, 1.0 - 1e-3);
+}
+
+/// The ziggurat sampler against the normal law: moments, tail fractions and a chi-square over
+/// bins, all with bands derived from the sample size (5 standard errors; seed printed).
+TEST(LaserRandom, ZigguratSamplesTheStandardNormal) {
+  const std::uint64_t seed = 12345;
+  SCOPED_TRACE("seed " + std::to_string(seed));
+  Xoshiro256pp rng(seed);
+  const ZigguratNormal normal;
+  const int n = 1000000;
+  const double tails[] = {0.5, 1.0, 2.0, 3.0, ZigguratNormal::kTailStart, 4.0};
+  int beyond[6] = {};
+  constexpr int kBins = 32;  // width 0.25 over [-4, 4)
+  int bins[kBins] = {};
+  double sum = 0.0, sum2 = 0.0, sum3 = 0.0, sum4 = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double z = normal(rng);
+    ASSERT_TRUE(std::isfinite(z));
+    sum += z;
+    sum2 += z * z;
+    sum3 += z * z * z;
+    sum4 += z * z * z * z;
+    for (int j = 0; j < 6; ++j) beyond[j] += std::abs(z) > tails[j];
+    const int b = static_cast<int>(std::floor((z + 4.0) / 0.25));
+    if (b >= 0 && b < kBins) ++bins[b];
+  }
+  // Standard errors of the sample moments of N(0, 1): sqrt(Var(Z^k) / n).
+  EXPECT_NEAR(sum / n, 0.0, 5.0 * std::sqrt(1.0 / n));
+  EXPECT_NEAR(sum2 / n, 1.0, 5.0 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(sum3 / n, 0.0, 5.0 * std::sqrt(15.0 / n));
+  EXPECT_NEAR(sum4 / n, 3.0, 5.0 * std::sqrt(96.0 / n));
+  for (int j = 0; j < 6; ++j) {
+    const double p = std::erfc(tails[j] / std::numbers::sqrt2);  // P(|Z| > x)
+    EXPECT_NEAR(static_cast<double>(beyond[j]) / n, p, 5.0 * std::sqrt(p * (1.0 - p) / n))
+        << "P(|z| > " << tails[j] << ")";
+  }
+  // Chi-square against the normal CDF; under the null it has mean df and variance 2 df.
+  double chi2 = 0.0;
+  for (int b = 0; b < kBins; ++b) {
+    const double x0 = -4.0 + 0.25 * b, x1 = x0 + 0.25;
+    const double p =
+        0.5 * (std::erf(x1 / std::numbers::sqrt2) - std::erf(x0 / std::numbers::sqrt2));
+    const double expected = p * n;
+    chi2 += (bins[b] - expected) * (bins[b] - expected) / expected;
+  }
+  const double df = kBins - 1;
+  EXPECT_LT(chi2, df + 5.0 * std::sqrt(2.0 * df)) << "chi-square over " << kBins << " bins";
 }
 
 }  // namespace
