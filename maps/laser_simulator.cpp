@@ -15,11 +15,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 /// Cells walked exactly before the distance field is consulted again.
 constexpr int kWalkCells = 16;
-/// Beams traced at once, interleaved step by step (see scan()).
-constexpr int kBatch = 16;
-/// Taken off every inherited disc radius [cells]: covers the rounding of t * chord (<= 1e-11
-/// cells on a 20000-cell map), so a jump never lands on or past a blocking cell's boundary.
-constexpr double kJumpMargin = 1e-7;
 
 void validate_noise(const LaserNoise& noise) {
   if (!std::isfinite(noise.range_stddev) || noise.range_stddev < 0.0) {
@@ -70,8 +65,6 @@ LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, 
     beam_cos_.push_back(std::cos(geometry_.angle_of(geometry_.first_step + i)));
     beam_sin_.push_back(std::sin(geometry_.angle_of(geometry_.first_step + i)));
   }
-  batch_chord_per_cell_ = 2.0 * std::sin(0.5 * kBatch * geometry_.angle_increment()) * (1.0 + 1e-9);
-  chains_.resize(kBatch);
 }
 
 void LaserSimulator::set_noise(const LaserNoise& noise) {
@@ -98,7 +91,7 @@ void LaserSimulator::start_ray(Ray& ray, double ox, double oy, double ux, double
 // distance(c) - sqrt(2) cells (half a diagonal for the point's offset from c's centre, half for
 // the blocking cell's extent), so stepping that far cannot skip one. Near obstacles the ray
 // walks the grid cell by cell (Amanatides & Woo) and ends at the exact entry distance.
-void LaserSimulator::advance(Ray& ray, Chain* chain) const {
+void LaserSimulator::advance(Ray& ray) const {
   if (ray.t > ray.t1) {
     ray.active = false;
     return;
@@ -109,14 +102,6 @@ void LaserSimulator::advance(Ray& ray, Chain* chain) const {
   int col = std::clamp(static_cast<int>(px), 0, frame_.width - 1);
   int row = std::clamp(static_cast<int>(py), 0, frame_.height - 1);
   const int d = distance_[frame_.index(col, row)];
-  if (d >= 2 && chain != nullptr && chain->recording) {
-    // The disc just measured is free and starts where the chain's coverage ends.
-    if (chain->size < kChainCapacity) {
-      chain->discs[chain->size++] = {ray.t, d - std::numbers::sqrt2};
-    } else {
-      chain->recording = false;  // a prefix of the coverage is still valid
-    }
-  }
   if (d >= 4) {  // rounded down, so d - sqrt(2) >= 2.58 cells is a safe step
     ray.t += d - std::numbers::sqrt2;
     return;
@@ -126,8 +111,6 @@ void LaserSimulator::advance(Ray& ray, Chain* chain) const {
     ray.active = false;
     return;
   }
-  // The walk leaves the discs' coverage behind: nothing after it may join the chain.
-  if (chain != nullptr) chain->recording = false;
   const int step_x = ray.ux > 0.0 ? 1 : -1;
   const int step_y = ray.uy > 0.0 ? 1 : -1;
   const double delta_x = ray.ux != 0.0 ? 1.0 / std::abs(ray.ux) : kInf;
@@ -161,7 +144,7 @@ void LaserSimulator::advance(Ray& ray, Chain* chain) const {
 double LaserSimulator::cast_grid(double ox, double oy, double ux, double uy, double t_max) const {
   Ray ray;
   start_ray(ray, ox, oy, ux, uy, t_max);
-  while (ray.active) advance(ray, nullptr);
+  while (ray.active) advance(ray);
   return ray.hit;
 }
 
@@ -196,10 +179,10 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
   const double dt = geometry_.time_increment();
   // Rays are traced in batches, interleaved step by step: one ray's steps form a chain of
   // dependent memory loads, and interleaving lets the CPU overlap several chains.
+  constexpr int kBatch = 16;
   Ray rays[kBatch];
   double cos_a[kBatch];
   double sin_a[kBatch];
-  for (Chain& c : chains_) c.size = 0;
   for (int first = 0; first < beams; first += kBatch) {
     const int n = std::min(kBatch, beams - first);
     for (int k = 0; k < n; ++k) {
@@ -210,13 +193,12 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
       const double gux = frame_.cos_yaw * cos_a[k] + frame_.sin_yaw * sin_a[k];
       const double guy = -frame_.sin_yaw * cos_a[k] + frame_.cos_yaw * sin_a[k];
       start_ray(rays[k], o.x, o.y, gux, guy, t_max);
-      inherit(rays[k], chains_[static_cast<std::size_t>(k)], batch_chord_per_cell_);
     }
     for (bool any = true; any;) {
       any = false;
       for (int k = 0; k < n; ++k) {
         if (rays[k].active) {
-          advance(rays[k], &chains_[static_cast<std::size_t>(k)]);
+          advance(rays[k]);
           any = true;
         }
       }
@@ -241,41 +223,6 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
                                                                          : kNoReturn;
     }
   }
-}
-
-// Beam coherence. All beams of a scan leave the same origin o; beams i and j = i + kBatch have
-// unit directions kBatch increments a apart, so at equal distance t their points are
-// |p_j(t) - p_i(t)| = t |u_j - u_i| = t * 2 sin(kBatch a / 2) = chord(t) apart. If the open disc
-// of radius r about p_i(t) holds no point of a blocking cell, the disc of radius r - chord(t)
-// about p_j(t) lies inside it and is free too; along beam j it covers (t - r', t + r'),
-// r' = r - chord(t). Beam i's chain is a list of such discs whose intervals cover [start_i, T]
-// without a gap (each sphere step starts where the previous disc ends; the walk ends the chain).
-// For beam j, start from covered = its own clipped start and take the shrunk discs in order
-// while t_k - r'_k <= covered (a disc with r'_k <= 0 is dropped): every point of [start,
-// covered) then lies in a free disc, so beam j starts tracing at covered with no field loads
-// before it. For discs of consecutive sphere steps (t_(k+1) = t_k + r_k) the condition is exactly
-// r_(k+1) >= chord_k + chord_(k+1). The kept discs are beam j's own chain, extended by its own
-// sphere steps from covered on. Points outside the map are free (beams leaving it see nothing),
-// so clipping needs no special case. The range itself is still found by the exact grid walk.
-void LaserSimulator::inherit(Ray& ray, Chain& chain, double chord_per_cell) {
-  if (!ray.active) {  // misses the map: nothing to hand on
-    chain.size = 0;
-    chain.recording = false;
-    return;
-  }
-  double covered = ray.t;
-  int kept = 0;
-  for (int k = 0; k < chain.size; ++k) {
-    const Disc disc = chain.discs[k];
-    const double r = disc.r - disc.t * chord_per_cell - kJumpMargin;
-    if (r <= 0.0) continue;
-    if (disc.t - r > covered) break;
-    chain.discs[kept++] = {disc.t, r};
-    covered = std::max(covered, disc.t + r);
-  }
-  chain.size = kept;
-  chain.recording = true;
-  ray.t = covered;
 }
 
 }  // namespace safenav::maps

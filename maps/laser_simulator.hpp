@@ -79,19 +79,6 @@ class LaserSimulator {
   void set_noise(const LaserNoise& noise);
 
  private:
-  /// A disc free of blocking cells, centred on a beam at distance t [cells], radius r [cells].
-  struct Disc {
-    double t{0.0};
-    double r{0.0};
-  };
-  /// Free discs along one beam whose ray intervals [t - r, t + r] cover the beam contiguously
-  /// from its start: what the beam kBatch steps further inherits (docs/maps.md).
-  static constexpr int kChainCapacity = 32;
-  struct Chain {
-    int size{0};
-    bool recording{false};  ///< still contiguous: sphere steps may append
-    Disc discs[kChainCapacity];
-  };
   /// A ray being traced, in grid coordinates [cells].
   struct Ray {
     double ox{0.0}, oy{0.0}, ux{0.0}, uy{0.0};
@@ -102,13 +89,8 @@ class LaserSimulator {
   };
   /// Clips a ray to the map; inactive with hit = +infinity if it misses the map.
   void start_ray(Ray& ray, double ox, double oy, double ux, double uy, double t_max) const;
-  /// One sphere-tracing step (appended to `chain` if given) or one short exact grid walk;
-  /// clears ray.active when done.
-  void advance(Ray& ray, Chain* chain) const;
-  /// Moves a freshly started ray past the part of it that `chain` (the chain of the beam
-  /// `chord_per_cell` / (2 sin(increment / 2)) beams before it) proves free; keeps in `chain`
-  /// the discs that still hold for this ray.
-  static void inherit(Ray& ray, Chain& chain, double chord_per_cell);
+  /// One sphere-tracing step or one short exact grid walk; clears ray.active when done.
+  void advance(Ray& ray) const;
   double cast_grid(double ox, double oy, double ux, double uy, double t_max) const;
   bool blocking(int col, int row) const { return distance_[frame_.index(col, row)] == 0; }
 
@@ -119,10 +101,8 @@ class LaserSimulator {
   /// and capped at 255: a quarter of a float field's memory, so that far more of it stays in
   /// cache (a scan is bound by the latency of these reads). 0 = blocking.
   std::vector<std::uint8_t> distance_;
-  std::vector<double> beam_cos_;      ///< cos of each beam's angle in the laser frame
-  std::vector<double> beam_sin_;      ///< sin of each beam's angle in the laser frame
-  double batch_chord_per_cell_{0.0};  ///< |u_(i+kBatch) - u_i|, slightly rounded up
-  std::vector<Chain> chains_;         ///< one per batch slot, reused by scan()
+  std::vector<double> beam_cos_;  ///< cos of each beam's angle in the laser frame
+  std::vector<double> beam_sin_;  ///< sin of each beam's angle in the laser frame
   Xoshiro256pp rng_;         ///< noise source (maps/laser_random.hpp), seeded by the constructor
   ZigguratNormal gaussian_;  ///< N(0, 1) from rng_
 };
