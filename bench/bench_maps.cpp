@@ -197,8 +197,11 @@ void BM_RoadmapQueryDepot(benchmark::State& state) {
 }
 BENCHMARK(BM_RoadmapQueryDepot)->Iterations(1000)->Unit(benchmark::kMicrosecond);
 
-void scan_benchmark(benchmark::State& state, const OccupancyMap& map) {
-  LaserSimulator laser(map, LaserGeometry::utm_30lx(), {0.01, 0.0}, 1);
+/// Scans from 256 seeded random poses with >= 0.3 m clearance, cycled: every scan starts cold.
+/// Noise as the simulator's default (1 cm Gaussian), or off to time the ray casting alone.
+void scan_benchmark(benchmark::State& state, const OccupancyMap& map,
+                    LaserNoise noise = {0.01, 0.0}) {
+  LaserSimulator laser(map, LaserGeometry::utm_30lx(), noise, 1);
   const ClearanceMap clearance(map);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> gx(0, map.width()), gy(0, map.height()), yaw(-3.14, 3.14);
@@ -218,6 +221,11 @@ void scan_benchmark(benchmark::State& state, const OccupancyMap& map) {
 
 void BM_Scan1081Synthetic4000(benchmark::State& state) { scan_benchmark(state, synthetic_map()); }
 BENCHMARK(BM_Scan1081Synthetic4000)->Unit(benchmark::kMicrosecond);
+
+void BM_Scan1081Synthetic4000NoNoise(benchmark::State& state) {
+  scan_benchmark(state, synthetic_map(), {0.0, 0.0});
+}
+BENCHMARK(BM_Scan1081Synthetic4000NoNoise)->Unit(benchmark::kMicrosecond);
 
 /// The robot's case: consecutive scans from a pose moving 2.5 cm and turning 0.01 rad per scan
 /// (1 m/s at 40 Hz) along a 20 m straight hall, so the field around the robot stays in cache.

@@ -74,17 +74,20 @@ void LaserSimulator::set_noise(const LaserNoise& noise) {
 
 void LaserSimulator::start_ray(Ray& ray, double ox, double oy, double ux, double uy,
                                double t_max) const {
-  ray = Ray{ox, oy, ux, uy, 0.0, t_max, kInf, false};
-  auto clip = [&ray](double o, double u, double hi) {
+  // One division per axis, reused by every grid walk of the ray.
+  const double inv_ux = ux != 0.0 ? 1.0 / ux : 0.0;
+  const double inv_uy = uy != 0.0 ? 1.0 / uy : 0.0;
+  ray = Ray{ox, oy, ux, uy, inv_ux, inv_uy, 0.0, t_max, kInf, false};
+  auto clip = [&ray](double o, double u, double inv, double hi) {
     if (u == 0.0) return o >= 0.0 && o < hi;
-    double a = (0.0 - o) / u;
-    double b = (hi - o) / u;
+    double a = (0.0 - o) * inv;
+    double b = (hi - o) * inv;
     if (a > b) std::swap(a, b);
     ray.t = std::max(ray.t, a);
     ray.t1 = std::min(ray.t1, b);
     return ray.t <= ray.t1;
   };
-  ray.active = clip(ox, ux, frame_.width) && clip(oy, uy, frame_.height);
+  ray.active = clip(ox, ux, inv_ux, frame_.width) && clip(oy, uy, inv_uy, frame_.height);
 }
 
 // Sphere tracing: at a point in cell c, no blocking cell is nearer than
@@ -113,10 +116,10 @@ void LaserSimulator::advance(Ray& ray) const {
   }
   const int step_x = ray.ux > 0.0 ? 1 : -1;
   const int step_y = ray.uy > 0.0 ? 1 : -1;
-  const double delta_x = ray.ux != 0.0 ? 1.0 / std::abs(ray.ux) : kInf;
-  const double delta_y = ray.uy != 0.0 ? 1.0 / std::abs(ray.uy) : kInf;
-  double next_x = ray.ux != 0.0 ? ray.t + ((ray.ux > 0.0 ? col + 1 : col) - px) / ray.ux : kInf;
-  double next_y = ray.uy != 0.0 ? ray.t + ((ray.uy > 0.0 ? row + 1 : row) - py) / ray.uy : kInf;
+  const double delta_x = ray.ux != 0.0 ? std::abs(ray.inv_ux) : kInf;
+  const double delta_y = ray.uy != 0.0 ? std::abs(ray.inv_uy) : kInf;
+  double next_x = ray.ux != 0.0 ? ray.t + ((ray.ux > 0.0 ? col + 1 : col) - px) * ray.inv_ux : kInf;
+  double next_y = ray.uy != 0.0 ? ray.t + ((ray.uy > 0.0 ? row + 1 : row) - py) * ray.inv_uy : kInf;
   double entry = ray.t;
   for (int k = 0; k < kWalkCells; ++k) {
     if (next_x < next_y) {

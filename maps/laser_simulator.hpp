@@ -82,7 +82,8 @@ class LaserSimulator {
   /// A ray being traced, in grid coordinates [cells].
   struct Ray {
     double ox{0.0}, oy{0.0}, ux{0.0}, uy{0.0};
-    double t{0.0};    ///< current distance along the ray [cells]
+    double inv_ux{0.0}, inv_uy{0.0};  ///< 1 / ux, 1 / uy (0 where the component is 0: unused)
+    double t{0.0};                    ///< current distance along the ray [cells]
     double t1{0.0};   ///< end of the ray's part inside the map (and within range) [cells]
     double hit{0.0};  ///< result once inactive [cells]; +infinity = nothing hit
     bool active{false};
