@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <numbers>
+#include <random>
 
 #include "maps/laser_random.hpp"
 #include "maps/laser_simulator.hpp"
