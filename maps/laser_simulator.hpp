@@ -3,13 +3,13 @@
 // a distance field, finished by a grid walk), moving circular people, range noise and dropouts.
 
 #include <cstdint>
-#include <random>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "controller/pose.hpp"
 #include "maps/clearance_map.hpp"
+#include "maps/laser_random.hpp"
 #include "maps/occupancy_map.hpp"
 
 namespace safenav::maps {
@@ -82,7 +82,8 @@ class LaserSimulator {
   /// A ray being traced, in grid coordinates [cells].
   struct Ray {
     double ox{0.0}, oy{0.0}, ux{0.0}, uy{0.0};
-    double t{0.0};    ///< current distance along the ray [cells]
+    double inv_ux{0.0}, inv_uy{0.0};  ///< 1 / ux, 1 / uy (0 where the component is 0: unused)
+    double t{0.0};                    ///< current distance along the ray [cells]
     double t1{0.0};   ///< end of the ray's part inside the map (and within range) [cells]
     double hit{0.0};  ///< result once inactive [cells]; +infinity = nothing hit
     bool active{false};
@@ -103,9 +104,8 @@ class LaserSimulator {
   std::vector<std::uint8_t> distance_;
   std::vector<double> beam_cos_;  ///< cos of each beam's angle in the laser frame
   std::vector<double> beam_sin_;  ///< sin of each beam's angle in the laser frame
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> gaussian_{0.0, 1.0};
-  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+  Xoshiro256pp rng_;         ///< noise source (maps/laser_random.hpp), seeded by the constructor
+  ZigguratNormal gaussian_;  ///< N(0, 1) from rng_
 };
 
 }  // namespace safenav::maps
