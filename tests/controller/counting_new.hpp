@@ -11,10 +11,13 @@ namespace safenav::testing {
 inline std::atomic<long> g_allocations{0};
 }  // namespace safenav::testing
 
-void* operator new(std::size_t size) {
+// None of these is inlined: GCC would otherwise pair the malloc() and free() it sees inside
+// them with the operator new/delete at the call sites and warn (-Wmismatched-new-delete) about
+// a pairing that is correct here.
+[[gnu::noinline]] void* operator new(std::size_t size) {
   safenav::testing::g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
