@@ -193,7 +193,10 @@ bool SimulatedWorld::disc_blocked(double x, double y, double radius, int* col, i
       // Nearest point of the cell square to the disc centre.
       const double nx = std::clamp(g.x, double(c), c + 1.0),
                    ny = std::clamp(g.y, double(rr), rr + 1.0);
-      if (std::hypot(nx - g.x, ny - g.y) > r) continue;
+      // Squared distances: this runs for every cell under the disc in every physics step, and
+      // std::hypot's overflow-safe path cost 5 % of an offline mission.
+      const double dx = nx - g.x, dy = ny - g.y;
+      if (dx * dx + dy * dy > r * r) continue;
       bool blocked = true;  // outside the map counts as a wall
       if (f.contains(c, rr)) {
         const maps::CellState s = map_->at(c, rr);
