@@ -10,32 +10,14 @@
 
 #include "controller/controller.hpp"
 #include "controller/obstacles.hpp"
+#include "tests/fuzz/fuzz_input.hpp"
 
 using namespace safenav::controller;
-
-namespace {
-
-struct Reader {
-  const std::uint8_t* data;
-  std::size_t size;
-  template <class T>
-  T take() {
-    T value{};
-    if (size >= sizeof(T)) {
-      std::memcpy(&value, data, sizeof(T));
-      data += sizeof(T);
-      size -= sizeof(T);
-    }
-    return value;
-  }
-};
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const ControllerParams params;
   static Controller controller(params);
-  Reader in{data, size};
+  safenav::fuzz::FuzzInput in{data, size};
   ControlInput input;
   input.pose = {in.take<double>(), in.take<double>(), in.take<double>()};
   input.velocity = {in.take<double>(), in.take<double>()};

@@ -10,31 +10,13 @@
 #include <vector>
 
 #include "controller/obstacle_tracker.hpp"
+#include "tests/fuzz/fuzz_input.hpp"
 
 using namespace safenav::controller;
 using safenav::Pose2;
 
-namespace {
-
-struct Reader {
-  const std::uint8_t* data;
-  std::size_t size;
-  template <class T>
-  T take() {
-    T value{};
-    if (size >= sizeof(T)) {
-      std::memcpy(&value, data, sizeof(T));
-      data += sizeof(T);
-      size -= sizeof(T);
-    }
-    return value;
-  }
-};
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  Reader in{data, size};
+  safenav::fuzz::FuzzInput in{data, size};
   ObstacleTracker tracker(TrackerSettings{});
   std::vector<float> ranges;
   for (int scan_index = 0; scan_index < 8 && in.size > 0; ++scan_index) {

@@ -16,6 +16,7 @@
 #include "server/mission.hpp"
 #include "server/navigator.hpp"
 #include "server/planner_worker.hpp"
+#include "tests/server/base_state_stub.hpp"
 
 namespace safenav::server {
 namespace {
@@ -24,16 +25,7 @@ using ::testing::HasSubstr;
 
 constexpr double kDt = 0.025;
 
-// A base at rest at `pose`, link ok, stamped now.
-hardware::BaseState base_at(const Pose2& pose, double t, Twist2 velocity = {}) {
-  hardware::BaseState b;
-  b.stamp = t;
-  b.odom_pose = pose;
-  b.velocity = velocity;
-  b.link = hardware::LinkState::Ok;
-  b.mode = "test";
-  return b;
-}
+using testing::base_at;
 
 // A scan with no return at all (open field), stamped just now.
 hardware::LaserScan empty_scan(double t, std::uint64_t seq) {

@@ -16,6 +16,7 @@
 
 #include "server/navigator.hpp"
 #include "server/route_progress.hpp"
+#include "tests/server/base_state_stub.hpp"
 
 namespace safenav::server {
 namespace {
@@ -218,15 +219,7 @@ hardware::LaserScan scan_of(std::span<const Segment> segments, const Pose2& robo
   return s;
 }
 
-hardware::BaseState base_state(const Pose2& pose, const Twist2& velocity, double t) {
-  hardware::BaseState b;
-  b.stamp = t;
-  b.odom_pose = pose;
-  b.velocity = velocity;
-  b.link = hardware::LinkState::Ok;
-  b.mode = "test";
-  return b;
-}
+using testing::base_at;
 
 std::string drain(Navigator& nav) {
   std::string all;
@@ -270,7 +263,7 @@ TEST(NavigatorRecovery, DeadlockInACupIsLeftByTurningTowardTheReplannedRoute) {
   auto cycle = [&] {
     t += kDt;
     const auto scan = scan_of(kCup, pose, config.laser_mount, t, seq++);
-    const Twist2 cmd = nav.step(t, base_state(pose, vel, t), &scan, &frame);
+    const Twist2 cmd = nav.step(t, base_at(pose, t, vel), &scan, &frame);
     if (nav.diagnostics().recovery == RecoveryPhase::Rotating) {
       max_speed_while_turning = std::max(max_speed_while_turning, std::abs(cmd.v));
       turned = turned || std::abs(cmd.omega) > 0.1;
@@ -360,7 +353,7 @@ TEST(NavigatorRecovery, BlockedBaseExhaustsTheRecoveriesAndTheGoalFailsClearly) 
   auto cycle = [&] {
     t += kDt;
     const auto scan = scan_of({}, pose, config.laser_mount, t, seq++);  // open field
-    const Twist2 cmd = nav.step(t, base_state(pose, {}, t), &scan, &frame);
+    const Twist2 cmd = nav.step(t, base_at(pose, t), &scan, &frame);
     if (nav.diagnostics().recovery == RecoveryPhase::Rotating) {
       max_speed_while_turning = std::max(max_speed_while_turning, std::abs(cmd.v));
       turned = turned || std::abs(cmd.omega) > 0.01;  // slew-limited: base at rest
