@@ -198,6 +198,9 @@ class DualActiveSet {
         }
         // Primal step that makes constraint p active.
         const double t2 = dependent ? kInf : -slack(p) / z_norm2;
+        // NaN only from data at the edge of the double range (an overflowed residual); it
+        // would compare false against every t1 and send a drop with no constraint to drop.
+        if (std::isnan(t2)) return QpStatus::InvalidInput;
         if (k_drop < 0 && dependent) return QpStatus::Infeasible;
         const double t = t1 < t2 ? t1 : t2;
         if (!dependent) {
