@@ -83,13 +83,16 @@ std::vector<std::string> validation_errors(const TrackerSettings& s) {
   };
   std::vector<std::string> errors;
   for (const Range& r : ranges) {
+    if (std::isfinite(r.value) && r.value >= r.min && r.value <= r.max) continue;
+    // Messages are built only for an invalid field: valid settings (the Navigator rebuilds the
+    // tracker on the control thread when they change) cost no allocation.
     const std::string unit = r.unit[0] != '\0' ? std::string(" ") + r.unit : "";
     const std::string head = std::string(r.name) + " = " + number(r.value) + unit + " is invalid: ";
     if (!std::isfinite(r.value)) {
       errors.push_back(head + "must be finite");
     } else if (r.value < r.min) {
       errors.push_back(head + "must be >= " + number(r.min) + unit);
-    } else if (r.value > r.max) {
+    } else {
       errors.push_back(head + "must be <= " + number(r.max) + unit);
     }
   }

@@ -490,10 +490,10 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   f.z_safe = cp.z_safe;
   f.robot_radius = cp.robot_radius;
   f.obstacle_count = std::min(impl_->obstacles.size, kMaxTelemetryObstacles);
+  const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);  // base_link -> map axes
   for (int i = 0; i < f.obstacle_count; ++i) {
     const auto& o = impl_->obstacles.items[static_cast<std::size_t>(i)];
     const Pose2 m = compose(pose_, Pose2{o.x, o.y, 0.0});
-    const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
     f.obstacles[static_cast<std::size_t>(i)] = {m.x, m.y, o.radius, c * o.vx - s * o.vy,
                                                 s * o.vx + c * o.vy};
   }
