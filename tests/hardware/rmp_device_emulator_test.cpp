@@ -77,7 +77,15 @@ TEST(RmpDeviceEmulator, OneWorldMovesUnderTheDriverAndTheLaserSeesIt) {
   // odom starts at the driver's first reading; the world started at `start` with yaw 0.
   EXPECT_NEAR(odom.x, moved, 0.005);
   EXPECT_NEAR(odom.y, truth.y - start.y, 0.005);
-  EXPECT_NEAR(front_range(*world), range_before - moved, 0.03);
+  // The scan sweeps over the world's recent poses (scan skew), so right after the stop it can
+  // still hold poses from the deceleration; once the world has run a sweep at rest it must
+  // agree. A persistent disagreement still fails here.
+  float range_after = 0.0f;
+  EXPECT_TRUE(eventually([&] {
+    range_after = front_range(*world);
+    return std::abs(range_after - (range_before - moved)) <= 0.03;
+  })) << "front range "
+      << range_after << " m, expected " << range_before - moved << " m";
   EXPECT_EQ(emulator.snapshot().pose.x, truth.x);  // the emulator reports the world's pose
 }
 
