@@ -35,6 +35,9 @@ double percentile(std::vector<double>& v, double q) {
 void run_file(benchmark::State& state, const QpbFile& file, bool warm) {
   QpSolverOptions options;
   options.warm_start = warm;
+  // Rows 0 and 1 of every qp-bench instance are the two soft CLF rows (its README), as in the
+  // controller, which starts cold solves with them active.
+  options.cold_start_rows = 2;
   QpSolver solver(options);
   std::vector<double> samples;
   samples.reserve(1 << 22);

@@ -152,6 +152,30 @@ class DualActiveSet {
       compute_d(id);
       if (null_space_norm2() > dependency_threshold2()) add_constraint(id);
     }
+    settle_on_active_set();
+  }
+
+  /// After start_cold: makes active those of the first `rows` rows that the start point
+  /// violates (and that are independent of the active normals), then settles as a warm start
+  /// does. The dual method would add them one scan and one dual step at a time.
+  void add_cold_start_rows(int rows) {
+    const int count = std::min(rows, m_);
+    bool added = false;
+    for (int id = 0; id < count && ws_.num_active < N; ++id) {
+      if (!(slack(id) < 0.0)) continue;
+      compute_d(id);
+      if (null_space_norm2() > dependency_threshold2()) {
+        add_constraint(id);
+        added = true;
+      }
+    }
+    if (added) settle_on_active_set();
+  }
+
+  /// Moves to the minimiser on the active set and drops constraints with negative
+  /// multipliers (the most negative first) until the point is dual feasible, as the dual
+  /// method requires of its start.
+  void settle_on_active_set() {
     for (;;) {
       solve_on_active_set();
       int worst = -1;
@@ -330,8 +354,6 @@ class DualActiveSet {
     return QpStatus::Optimal;
   }
 
-  double row_norm(int j) const { return ws_.row_norm[j]; }
-
   void set_active(int id, bool active) {
     ws_.is_active[id] = active;
     if (id < m_) ws_.row_gate[id] = active ? kInf : ws_.row_threshold[id];
@@ -339,7 +361,7 @@ class DualActiveSet {
 
   /// c_id of m_id' y >= c_id.
   double rhs(int id) {
-    if (id < m_) return -p_.b[id] / row_norm(id);
+    if (id < m_) return ws_.neg_b[id] * ws_.inv_row_norm[id];
     const int i = (id - m_) >> 1;
     return ((id - m_) & 1) != 0 ? -ws_.upper[i] * ws_.sqrt_h[i] : ws_.lower[i] * ws_.sqrt_h[i];
   }
@@ -349,7 +371,7 @@ class DualActiveSet {
     if (id < m_) {
       double s = p_.b[id];
       for (int i = 0; i < N; ++i) s -= p_.A(id, i) * ws_.y[i] * ws_.inv_sqrt_h[i];
-      return s / row_norm(id);
+      return s * ws_.inv_row_norm[id];
     }
     const int i = (id - m_) >> 1;
     return ((id - m_) & 1) != 0 ? (ws_.upper[i] - ws_.y[i] * ws_.inv_sqrt_h[i]) * ws_.sqrt_h[i]
@@ -401,7 +423,7 @@ class DualActiveSet {
   /// d = J' m_id.
   void compute_d(int id) {
     if (id < m_) {
-      const double scale = -1.0 / row_norm(id);
+      const double scale = -ws_.inv_row_norm[id];
       QpWorkspace::Vector normal;
       for (int i = 0; i < N; ++i) normal[i] = p_.A(id, i) * ws_.inv_sqrt_h[i] * scale;
       for (int k = 0; k < N; ++k) {
@@ -551,6 +573,7 @@ QpStatus run(QpWorkspace& ws, const QpProblem& problem, const QpSolverOptions& o
   // A warm start that met bad data would meet it again cold.
   if (!used_warm && status != QpStatus::InvalidInput) {
     solver.start_cold();
+    if (options.cold_start_rows > 0) solver.add_cold_start_rows(options.cold_start_rows);
     solution.iterations = 0;
     status = solver.iterate(solution.iterations);
   }

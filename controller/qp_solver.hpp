@@ -70,6 +70,13 @@ struct QpSolverOptions {
   int max_iterations{200};
   /// Replay the previous call's active set first (same sizes only).
   bool warm_start{true};
+  /// A cold start also makes active, at once, those of rows 0 .. cold_start_rows-1 that the
+  /// start point violates, and then drops any whose multiplier is negative (as a warm start
+  /// does). Meant for rows known to bind at almost every optimum, such as the controller's two
+  /// soft CLF rows: each one saves a violation scan and a dual step. Any value gives the same
+  /// optimum; 0 is the plain dual method. Valid range 0 .. kQpMaxRows (larger is clamped to
+  /// the problem's rows, negative counts as 0).
+  int cold_start_rows{0};
 };
 
 /// Goldfarb-Idnani dual active-set solver (implementation: qp_solver.cpp). Exploits the

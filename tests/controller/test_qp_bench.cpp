@@ -29,9 +29,10 @@ struct Totals {
   int warm_solves{0};
 };
 
-Totals check_file(const QpbFile& file, bool warm) {
+Totals check_file(const QpbFile& file, bool warm, int cold_start_rows = 0) {
   QpSolverOptions options;
   options.warm_start = warm;
+  options.cold_start_rows = cold_start_rows;
   QpSolver solver(options);
   Totals totals;
   for (std::size_t k = 0; k < file.instances.size(); ++k) {
@@ -74,6 +75,23 @@ TEST_P(QpBenchFile, ColdStartMatchesReference) {
   RecordProperty("max_vw_error", std::to_string(t.max_vw_error));
   std::printf("N=%d cold: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g\n", GetParam(),
               t.max_vw_error, t.max_objective_error, t.max_kkt);
+}
+
+// Rows 0 and 1 are the soft CLF rows (qp-bench README), as in the controller, which starts
+// cold solves with them active.
+TEST_P(QpBenchFile, ColdStartWithTheClfRowsActiveMatchesReference) {
+  const QpbFile file = load_qpb(bench_path(GetParam()));
+  const Totals t = check_file(file, false, 2);
+  EXPECT_EQ(t.failures, 0);
+  std::printf("N=%d cold, CLF rows first: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g\n",
+              GetParam(), t.max_vw_error, t.max_objective_error, t.max_kkt);
+}
+
+TEST_P(QpBenchFile, WarmStartAlongTrajectoriesWithClfColdStartsMatchesReference) {
+  const QpbFile file = load_qpb(bench_path(GetParam()));
+  const Totals t = check_file(file, true, 2);
+  EXPECT_EQ(t.failures, 0);
+  EXPECT_GT(t.warm_solves, 1000);
 }
 
 TEST_P(QpBenchFile, WarmStartAlongTrajectoriesMatchesReference) {

@@ -40,7 +40,7 @@ TEST(QpSolverVsCvxopt, AgreesOnOptimaAndInfeasibility) {
   double worst_kkt = 0.0;
   // One solver across all instances, so every warm start comes from an unrelated problem and
   // must fall back or recover; a cold solver checks the same instance independently.
-  QpSolver warm_solver;
+  QpSolver warm_solver(QpSolverOptions{.cold_start_rows = 2});
   for (int v = 0; v < kVariants; ++v) {
     const std::string path = dir + "/cvxopt_variant" + std::to_string(v) + ".qpb";
     const auto file = load_qpb(path);
@@ -49,9 +49,14 @@ TEST(QpSolverVsCvxopt, AgreesOnOptimaAndInfeasibility) {
       QpSolverOptions cold_options;
       cold_options.warm_start = false;
       QpSolver cold_solver(cold_options);
-      for (QpSolver* solver : {&cold_solver, &warm_solver}) {
+      // The controller's cold start: rows 0 and 1 (its CLF rows; any rows would do) first.
+      cold_options.cold_start_rows = 2;
+      QpSolver crash_solver(cold_options);
+      for (QpSolver* solver : {&cold_solver, &crash_solver, &warm_solver}) {
         const QpSolution s = solver->solve(inst.problem);
-        const char* mode = solver == &cold_solver ? "cold" : "warm";
+        const char* mode = solver == &cold_solver    ? "cold"
+                           : solver == &crash_solver ? "cold, rows 0-1 first"
+                                                     : "warm";
         if (std::isnan(inst.reference_objective)) {
           EXPECT_EQ(s.status, QpStatus::Infeasible)
               << path << " instance " << k << " (" << mode << "): cvxopt certified infeasible";

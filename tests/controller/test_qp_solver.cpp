@@ -357,6 +357,44 @@ TEST(QpSolverWarmStart, FallsBackToColdWhenTheProblemBecomesInfeasibleAndRecover
   expect_solution(s, {-1.0, 0.0}, 0.5);
 }
 
+TEST(QpSolverColdStartRows, AHintedRowTheOptimumDoesNotNeedIsDropped) {
+  // min 1/2 |x|^2  s.t.  x1 >= 1 (row 0),  x1 + x2 >= 3 (row 1). Both are violated at x = 0.
+  // With both active: x = (1, 2) and x = u0 (1, 0) + u1 (1, 1) gives u1 = 2, u0 = -1 < 0, so
+  // row 0 must go; on row 1 alone x = (1.5, 1.5) (objective 2.25), which keeps x1 >= 1.
+  QpProblem p = make_problem(2, 2);
+  add_row(p, 0, {-1.0, 0.0}, -1.0);
+  add_row(p, 1, {-1.0, -1.0}, -3.0);
+  QpSolver solver(QpSolverOptions{.cold_start_rows = 2});
+  const QpSolution s = solver.solve(p);
+  expect_solution(s, {1.5, 1.5}, 2.25);
+  EXPECT_EQ(s.iterations, 0);  // the settled hint is already optimal: no dual step
+  std::int16_t ids[kQpMaxVariables];
+  ASSERT_EQ(solver.active_set(ids, kQpMaxVariables), 1);
+  EXPECT_EQ(ids[0], 1);
+  // The plain dual method reaches the same optimum by dual steps.
+  const QpSolution plain = QpSolver().solve(p);
+  expect_solution(plain, {1.5, 1.5}, 2.25);
+  EXPECT_GT(plain.iterations, 0);
+}
+
+TEST(QpSolverColdStartRows, SatisfiedDependentAndMissingRowsAreSkipped) {
+  // min 1/2 |x|^2 + x2  s.t.  x1 >= 1 (row 0, violated at the start),  2 x1 >= 2 (row 1, the
+  // same constraint: dependent),  x2 <= 5 (row 2, satisfied).  Optimum (1, -1), objective 0.
+  QpProblem p = make_problem(2, 3);
+  p.linear_cost.head(2) << 0.0, 1.0;
+  add_row(p, 0, {-1.0, 0.0}, -1.0);
+  add_row(p, 1, {-2.0, 0.0}, -2.0);
+  add_row(p, 2, {0.0, 1.0}, 5.0);
+  for (int rows : {-1, 0, 1, 2, 3, kQpMaxRows}) {
+    QpSolver solver(QpSolverOptions{.cold_start_rows = rows});
+    const QpSolution s = solver.solve(p);
+    expect_solution(s, {1.0, -1.0}, 0.0);
+    std::int16_t ids[kQpMaxVariables];
+    EXPECT_EQ(solver.active_set(ids, kQpMaxVariables), 1) << "cold_start_rows " << rows;
+    EXPECT_EQ(s.iterations, rows >= 1 ? 0 : 1) << "cold_start_rows " << rows;
+  }
+}
+
 /// Random strictly convex QPs, feasible by construction (b = A x0 + s with s >= 0 and x0 in
 /// the box); half of them are warm-started from a perturbed neighbour.
 TEST(QpSolverRandom, KktHoldsOnFeasibleProblems) {
@@ -388,6 +426,12 @@ TEST(QpSolverRandom, KktHoldsOnFeasibleProblems) {
     const QpSolution s = cold.solve(p);
     ASSERT_EQ(s.status, QpStatus::Optimal) << "seed " << seed << " trial " << trial;
     ASSERT_LE(check_kkt(p, s.x, 1e-9).max(), 1e-9) << "seed " << seed << " trial " << trial;
+    // Any count of rows made active first gives the same optimum.
+    const int hinted = std::uniform_int_distribution<int>(0, m + 2)(rng);
+    const QpSolution h = QpSolver(QpSolverOptions{.cold_start_rows = hinted}).solve(p);
+    ASSERT_EQ(h.status, QpStatus::Optimal) << "seed " << seed << " trial " << trial;
+    ASSERT_LE((h.x - s.x).cwiseAbs().maxCoeff(), 1e-9)
+        << "seed " << seed << " trial " << trial << " cold_start_rows " << hinted;
     const QpSolution w = warm_solver.solve(p);
     ASSERT_EQ(w.status, QpStatus::Optimal) << "seed " << seed << " trial " << trial;
     ASSERT_LE((w.x - s.x).cwiseAbs().maxCoeff(), 1e-9) << "seed " << seed << " trial " << trial;
