@@ -91,6 +91,7 @@ void Controller::set_params(const ControllerParams& params) {
 void Controller::reset() {
   mode_ = SteeringMode::GoToTarget;
   tangent_side_ = 1;
+  have_avoided_ = false;
   arrived_ = false;
   have_goal_ = false;
   solver_.reset();
@@ -212,13 +213,40 @@ ControlOutput Controller::step(const ControlInput& in) {
     }
   }
   const auto kind = static_cast<AvoidHeading>(p.avoid_heading);
+  const double cos_yaw = std::cos(in.pose.yaw);
+  const double sin_yaw = std::sin(in.pose.yaw);
+  auto remember_avoided = [&](const Obstacle& o) {
+    have_avoided_ = true;
+    avoided_x_ = in.pose.x + cos_yaw * o.x - sin_yaw * o.y;
+    avoided_y_ = in.pose.y + sin_yaw * o.x + cos_yaw * o.y;
+    avoided_radius_ = o.radius;
+  };
   if (mode_ == SteeringMode::GoToTarget && nearest >= 0 && nearest_h < p.avoid_enter_clearance) {
     mode_ = SteeringMode::Avoid;
     tangent_side_ = tangent_side(obstacles[static_cast<std::size_t>(nearest)], -polar.delta);
+    remember_avoided(obstacles[static_cast<std::size_t>(nearest)]);
     solver_.reset();
-  } else if (mode_ == SteeringMode::Avoid && nearest_h > p.avoid_exit_clearance) {
-    mode_ = SteeringMode::GoToTarget;
-    solver_.reset();
+  } else if (mode_ == SteeringMode::Avoid) {
+    // The nearest obstacle in sight replaces the remembered one. One out of sight still
+    // blocks while it lies toward the target, nearer than it, within the exit clearance:
+    // only moving changes that, turning in place cannot.
+    if (nearest >= 0) remember_avoided(obstacles[static_cast<std::size_t>(nearest)]);
+    double remembered_h = std::numeric_limits<double>::infinity();
+    if (have_avoided_) {
+      const double dx = avoided_x_ - in.pose.x;
+      const double dy = avoided_y_ - in.pose.y;
+      const Obstacle o{cos_yaw * dx + sin_yaw * dy, -sin_yaw * dx + cos_yaw * dy, avoided_radius_,
+                       0.0, 0.0};
+      const Barrier b = barrier(o, p.robot_radius, p.z_safe);
+      if (std::abs(wrap_angle(b.bearing + z1.value)) <= p.avoid_cone && b.h + p.z_safe < polar.r) {
+        remembered_h = b.h;
+      }
+    }
+    if (std::min(nearest_h, remembered_h) > p.avoid_exit_clearance) {
+      mode_ = SteeringMode::GoToTarget;
+      have_avoided_ = false;
+      solver_.reset();
+    }
   }
 
   // z2 steers around the obstacle that limits the speed most along the current heading (in a

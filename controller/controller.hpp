@@ -6,6 +6,7 @@
 
 #include "controller/controller_params.hpp"
 #include "controller/obstacles.hpp"
+#include "controller/qp_problem.hpp"
 #include "controller/qp_solver.hpp"
 
 namespace safenav::controller {
@@ -75,10 +76,19 @@ class Controller {
 
  private:
   ControllerParams params_;
-  QpSolver solver_;
+  /// Cold starts begin with the two soft CLF rows (rows 0 .. kFirstBarrierRow-1) active: nearly
+  /// every optimum has them active (see QpSolverOptions::cold_start_rows).
+  QpSolver solver_{QpSolverOptions{.cold_start_rows = kFirstBarrierRow}};
   QpProblem problem_;
   SteeringMode mode_{SteeringMode::GoToTarget};
   int tangent_side_{1};
+  /// The obstacle the avoid mode steers around, in the frame of ControlInput::pose, so that
+  /// leaving the mode is decided by where it is, not by whether this scan still shows it
+  /// (a turn in place moves it to the edge of the field of view and back).
+  bool have_avoided_{false};
+  double avoided_x_{0.0};       ///< [m]
+  double avoided_y_{0.0};       ///< [m]
+  double avoided_radius_{0.0};  ///< [m]
   bool arrived_{false};
   bool have_goal_{false};
   Pose2 goal_{};

@@ -179,6 +179,25 @@ TEST(Controller, ModeToggleHasHysteresis) {
   EXPECT_EQ(switches, 2) << "one switch in, one out: no chatter at the thresholds";
 }
 
+TEST(Controller, AvoidModeOutlastsTheObstacleDroppingOutOfTheScanUntilTheRobotMoves) {
+  // A turn in place can carry the obstacle to the edge of the field of view and out of the
+  // scan; the mode must be decided by where the obstacle is, not by whether it is seen.
+  const ControllerParams p;
+  Controller c(p);
+  const double offset = p.robot_radius + 0.05 + p.z_safe;
+  ControlInput in = at_rest({0, 0, 0}, {6, 0, 0});
+  in.obstacles.push({0.2 + offset, 0.0, 0.05});
+  ASSERT_EQ(c.step(in).mode, SteeringMode::Avoid);
+  in.obstacles.size = 0;
+  for (double yaw : {0.0, -0.4, -0.8, 0.3}) {
+    in.pose.yaw = yaw;
+    EXPECT_EQ(c.step(in).mode, SteeringMode::Avoid) << "turned in place to yaw " << yaw;
+  }
+  // Past the obstacle (now behind the robot, away from the goal): back to the target.
+  in.pose = {2.0, 0.0, 0.0};
+  EXPECT_EQ(c.step(in).mode, SteeringMode::GoToTarget);
+}
+
 TEST(Controller, ObstacleInsideBrakingDistanceIsInfeasibleAndBrakes) {
   const ControllerParams p;
   Controller c(p);
