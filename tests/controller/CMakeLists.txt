@@ -1,8 +1,12 @@
 # Controller tests. Labels: unit (fast, self-contained), oracle (checked against qp-bench
 # references or python3-cvxopt).
 
+# The independent KKT checker (qp_kkt.hpp), compiled once for the three QP tests that use it.
+add_library(safenav_test_qp_kkt STATIC qp_kkt.cpp)
+target_link_libraries(safenav_test_qp_kkt PUBLIC safenav_controller)
+
 add_executable(test_qp_solver test_qp_solver.cpp)
-target_link_libraries(test_qp_solver PRIVATE safenav_controller GTest::gmock GTest::gtest_main)
+target_link_libraries(test_qp_solver PRIVATE safenav_test_qp_kkt GTest::gmock GTest::gtest_main)
 gtest_discover_tests(test_qp_solver PROPERTIES LABELS unit)
 
 add_executable(test_qp_row_scan test_qp_row_scan.cpp)
@@ -14,7 +18,7 @@ target_link_libraries(test_qp_no_alloc PRIVATE safenav_controller GTest::gtest_m
 gtest_discover_tests(test_qp_no_alloc PROPERTIES LABELS unit)
 
 add_executable(test_qp_bench test_qp_bench.cpp)
-target_link_libraries(test_qp_bench PRIVATE safenav_controller GTest::gtest_main)
+target_link_libraries(test_qp_bench PRIVATE safenav_test_qp_kkt GTest::gtest_main)
 gtest_discover_tests(test_qp_bench PROPERTIES LABELS oracle)
 
 # python3-cvxopt oracle: a fixture writes >= 10,000 random controller-shaped QPs and cvxopt's
@@ -27,7 +31,7 @@ set_tests_properties(controller.qp_cvxopt_oracle_generate PROPERTIES
                      FIXTURES_SETUP qp_cvxopt_oracle LABELS oracle TIMEOUT 300)
 
 add_executable(test_qp_cvxopt test_qp_cvxopt.cpp)
-target_link_libraries(test_qp_cvxopt PRIVATE safenav_controller GTest::gtest_main)
+target_link_libraries(test_qp_cvxopt PRIVATE safenav_test_qp_kkt GTest::gtest_main)
 add_test(NAME controller.qp_vs_cvxopt COMMAND test_qp_cvxopt)
 set_tests_properties(controller.qp_vs_cvxopt PROPERTIES
                      FIXTURES_REQUIRED qp_cvxopt_oracle LABELS oracle TIMEOUT 300
