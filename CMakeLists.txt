@@ -18,6 +18,22 @@ set(SAFENAV_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Read-only shared material (maps, scans, qp-bench) used by tests and benchmarks")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Link with lld, else gold: GNU ld (bfd) spends about three times their CPU on our executables,
+# and there are ~50 of them per build (tests, tools), each linked with debug info under ASan.
+set(SAFENAV_LINKER "auto" CACHE STRING "Linker for -fuse-ld= (auto: lld, else gold, else default)")
+if(SAFENAV_LINKER STREQUAL "auto")
+  include(CheckLinkerFlag)
+  foreach(ld lld gold)
+    check_linker_flag(CXX -fuse-ld=${ld} SAFENAV_HAVE_LD_${ld})
+    if(SAFENAV_HAVE_LD_${ld})
+      add_link_options(-fuse-ld=${ld})
+      break()
+    endif()
+  endforeach()
+elseif(SAFENAV_LINKER)
+  add_link_options(-fuse-ld=${SAFENAV_LINKER})
+endif()
 if(SAFENAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
