@@ -14,6 +14,16 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SAFENAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SAFENAV_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(SAFENAV_BENCHMARKS "Build the Google Benchmark programs" ON)
+# Precompiled headers for the tests (tests/CMakeLists.txt): clang only. GCC 12 does not keep
+# `#pragma GCC diagnostic` state in a PCH (GCC PR 64117), so libstdc++'s own suppressions are
+# lost and -Warray-bounds false positives from <string> appear in files that build clean without.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set(_pch_default ON)
+else()
+  set(_pch_default OFF)
+endif()
+option(SAFENAV_PCH "Precompiled headers for the test executables (faster cold builds)"
+       ${_pch_default})
 set(SAFENAV_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Read-only shared material (maps, scans, qp-bench) used by tests and benchmarks")
 

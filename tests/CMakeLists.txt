@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+find_package(nlohmann_json REQUIRED)
 include(GoogleTest)
 
 # Tests that read ../shared (maps, scans, qp-bench) get its path from here.
@@ -12,3 +13,47 @@ foreach(area lint controller maps hardware server web fuzz)
     add_subdirectory(${area})
   endif()
 endforeach()
+
+# SAFENAV_PCH (clang builds, see the top-level CMakeLists.txt): one precompiled header for every
+# GoogleTest executable. GoogleTest/GoogleMock, Eigen's core, nlohmann-json and the standard
+# headers the tests use are parsed and instantiated once per build instead of once per test
+# source (~3 s of CPU per source under ASan; CI builds without a compiler cache). The consumers
+# reuse the PCH of safenav_test_pch, so they must compile with its flags: they all sit below this
+# directory (same definitions) and take no per-target compile options. A consumer may add
+# definitions of its own (clang accepts extra macros) as long as no PCH header reads them.
+# -Winvalid-pch: GCC, if enabled there, says so when it falls back to parsing the headers.
+if(SAFENAV_PCH)
+  set(_pch_anchor ${CMAKE_CURRENT_BINARY_DIR}/test_pch_anchor.cpp)
+  file(CONFIGURE OUTPUT ${_pch_anchor} CONTENT "// Owner of the tests' precompiled header.\n")
+  add_library(safenav_test_pch OBJECT ${_pch_anchor})
+  # Only the PCH is wanted: the empty anchor itself must not compile the headers' inline code.
+  set_source_files_properties(${_pch_anchor} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  target_link_libraries(safenav_test_pch PRIVATE GTest::gmock GTest::gtest Eigen3::Eigen
+                                                 nlohmann_json::nlohmann_json)
+  target_precompile_headers(safenav_test_pch PRIVATE
+    <gmock/gmock.h> <gtest/gtest.h> <Eigen/Core> <nlohmann/json.hpp>
+    <algorithm> <array> <atomic> <chrono> <cmath> <cstdint> <cstdio> <cstdlib> <cstring>
+    <filesystem> <fstream> <functional> <limits> <map> <memory> <numbers> <random> <set>
+    <sstream> <stdexcept> <string> <string_view> <thread> <vector>)
+  target_compile_options(safenav_test_pch PRIVATE -Winvalid-pch)
+
+  # Every executable defined below tests/ that links GoogleTest reuses it.
+  function(_safenav_targets_below dir out)
+    get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+    get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+    foreach(sub IN LISTS subdirs)
+      _safenav_targets_below(${sub} more)
+      list(APPEND targets ${more})
+    endforeach()
+    set(${out} ${targets} PARENT_SCOPE)
+  endfunction()
+  _safenav_targets_below(${CMAKE_CURRENT_SOURCE_DIR} _test_targets)
+  foreach(t IN LISTS _test_targets)
+    get_target_property(type ${t} TYPE)
+    get_target_property(libs ${t} LINK_LIBRARIES)
+    if(type STREQUAL "EXECUTABLE" AND libs MATCHES "GTest::")
+      target_precompile_headers(${t} REUSE_FROM safenav_test_pch)
+      target_compile_options(${t} PRIVATE -Winvalid-pch)
+    endif()
+  endforeach()
+endif()
