@@ -26,8 +26,6 @@ if(SAFENAV_PCH)
   set(_pch_anchor ${CMAKE_CURRENT_BINARY_DIR}/test_pch_anchor.cpp)
   file(CONFIGURE OUTPUT ${_pch_anchor} CONTENT "// Owner of the tests' precompiled header.\n")
   add_library(safenav_test_pch OBJECT ${_pch_anchor})
-  # Only the PCH is wanted: the empty anchor itself must not compile the headers' inline code.
-  set_source_files_properties(${_pch_anchor} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
   target_link_libraries(safenav_test_pch PRIVATE GTest::gmock GTest::gtest Eigen3::Eigen
                                                  nlohmann_json::nlohmann_json)
   target_precompile_headers(safenav_test_pch PRIVATE
