@@ -28,9 +28,7 @@ add_test(NAME controller.qp_cvxopt_oracle_generate
          COMMAND ${SAFENAV_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/qp_cvxopt_oracle.py
                  --out-dir ${SAFENAV_CVXOPT_ORACLE_DIR} --count 10600 --seed 20261214)
 set_tests_properties(controller.qp_cvxopt_oracle_generate PROPERTIES
-                     FIXTURES_SETUP qp_cvxopt_oracle LABELS oracle TIMEOUT 300
-                     # Started first under parallel ctest: qp_vs_cvxopt waits for it.
-                     COST 15)
+                     FIXTURES_SETUP qp_cvxopt_oracle LABELS oracle TIMEOUT 300)
 
 add_executable(test_qp_cvxopt test_qp_cvxopt.cpp)
 target_link_libraries(test_qp_cvxopt PRIVATE safenav_test_qp_kkt GTest::gtest_main)

@@ -19,10 +19,7 @@ function(safenav_add_fuzzer name)
   # The fuzzer writes new inputs to a scratch copy; the seed corpus in the tree stays read-only.
   add_test(NAME fuzz.${name}
            COMMAND sh -c "mkdir -p '${work}' && exec '$<TARGET_FILE:fuzz_${name}>' -max_total_time=${SAFENAV_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix='${CMAKE_CURRENT_BINARY_DIR}/${name}-' '${work}' '${corpus}'")
-  # A fuzzer keeps one core busy for its whole run: PROCESSORS 2 out of scripts/test's two ctest
-  # slots per core, so parallel ctest never makes fuzzers share a core (fewer executions).
-  set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 300 PROCESSORS 2
-                       COST ${SAFENAV_FUZZ_SECONDS})
+  set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 300)
 endfunction()
 
 # Each area declares its fuzz targets in tests/fuzz/<area>.cmake.

@@ -50,22 +50,11 @@ endif()
 # safenav_python_suite(<suite> [TIMEOUT s] [LABELS l...]): tests/server/test_<suite>.py as the
 # ctest server.<suite>, run by Debian's python3 against the built safenav (and safenav-mission);
 # each suite starts its own `safenav --port 0` on 127.0.0.1 (safenav_server.py).
-# COST (seconds a suite took in CI, default 10) is only a scheduling hint: parallel ctest starts
-# the costliest tests first, so these mostly waiting suites overlap the short CPU-bound tests
-# instead of trailing after them. A local CTestCostData.txt overrides it after the first run.
-set(_safenav_suite_seconds mission_live=50 api_ws=30 api_load=25 api_restart=17 api_keepalive=17
-                           api_access=14)
 function(safenav_python_suite suite)
   cmake_parse_arguments(S "" "TIMEOUT" "LABELS" ${ARGN})
   if(NOT S_TIMEOUT)
     set(S_TIMEOUT 240)
   endif()
-  set(cost 10)
-  foreach(entry IN LISTS _safenav_suite_seconds)
-    if(entry MATCHES "^${suite}=([0-9]+)$")
-      set(cost ${CMAKE_MATCH_1})
-    endif()
-  endforeach()
   set(env "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   if(TARGET safenav-mission)
     list(APPEND env "SAFENAV_MISSION_BIN=$<TARGET_FILE:safenav-mission>")
@@ -75,7 +64,7 @@ function(safenav_python_suite suite)
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set(labels server api ${S_LABELS})
   set_tests_properties(server.${suite} PROPERTIES
-    LABELS "${labels}" TIMEOUT ${S_TIMEOUT} COST ${cost} ENVIRONMENT "${env}")
+    LABELS "${labels}" TIMEOUT ${S_TIMEOUT} ENVIRONMENT "${env}")
 endfunction()
 
 if(TARGET safenav)

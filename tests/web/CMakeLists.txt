@@ -14,9 +14,6 @@ if(TARGET safenav AND SAFENAV_NODE)
       TIMEOUT 240
       # One browser at a time: two Chromiums plus two servers on 2 cores starve the control loop.
       RESOURCE_LOCK safenav_browser
-      # Start them first under parallel ctest: they queue behind each other on the lock, and
-      # trailing after everything else they would run one by one on an otherwise idle machine.
-      COST 15
       ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_WEB_ROOT=${CMAKE_SOURCE_DIR}/web;SAFENAV_WEB_ARTIFACTS=${artifacts};SAFENAV_CHROMIUM=${SAFENAV_CHROMIUM}")
   endforeach()
 endif()
