@@ -14,10 +14,36 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SAFENAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SAFENAV_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(SAFENAV_BENCHMARKS "Build the Google Benchmark programs" ON)
+# Precompiled headers for the tests (tests/CMakeLists.txt): clang only. GCC 12 does not keep
+# `#pragma GCC diagnostic` state in a PCH (GCC PR 64117), so libstdc++'s own suppressions are
+# lost and -Warray-bounds false positives from <string> appear in files that build clean without.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set(_pch_default ON)
+else()
+  set(_pch_default OFF)
+endif()
+option(SAFENAV_PCH "Precompiled headers for the test executables (faster cold builds)"
+       ${_pch_default})
 set(SAFENAV_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Read-only shared material (maps, scans, qp-bench) used by tests and benchmarks")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Link with lld, else gold: GNU ld (bfd) spends about three times their CPU on our executables,
+# and there are ~50 of them per build (tests, tools), each linked with debug info under ASan.
+set(SAFENAV_LINKER "auto" CACHE STRING "Linker for -fuse-ld= (auto: lld, else gold, else default)")
+if(SAFENAV_LINKER STREQUAL "auto")
+  include(CheckLinkerFlag)
+  foreach(ld lld gold)
+    check_linker_flag(CXX -fuse-ld=${ld} SAFENAV_HAVE_LD_${ld})
+    if(SAFENAV_HAVE_LD_${ld})
+      add_link_options(-fuse-ld=${ld})
+      break()
+    endif()
+  endforeach()
+elseif(SAFENAV_LINKER)
+  add_link_options(-fuse-ld=${SAFENAV_LINKER})
+endif()
 if(SAFENAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
