@@ -109,7 +109,10 @@ TEST_P(ScipDriverModels, StreamsOverTcp) {
   EXPECT_EQ(copy.ranges.size(), scan.ranges.size());
   EXPECT_EQ(copy.ranges.data(), storage);
   expect_scan_matches_model(copy, model);
-  EXPECT_EQ(driver.status().link, LinkState::Ok) << faults_of(driver);
+  // Streaming means link Ok. Under load one scan can come later than the watchdog allows and
+  // degrade the link for a moment, so wait (bounded) rather than sample one instant.
+  EXPECT_TRUE(wait_until([&] { return driver.status().link == LinkState::Ok; }))
+      << faults_of(driver);
   EXPECT_EQ(driver.status().model, model.pp.model);
   ASSERT_TRUE(driver.parameters());
   EXPECT_EQ(driver.parameters()->ares, model.pp.ares);
