@@ -56,7 +56,7 @@ LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, 
   policy.unknown_blocks = unknown == UnknownPolicy::Blocking;
   policy.outside_blocks = false;  // beams that leave the map see nothing
   const std::vector<float> exact = distance_to_blocking(map, policy);
-  distance_ = HugePageBuffer(exact.size());
+  distance_.resize(exact.size());
   for (std::size_t i = 0; i < exact.size(); ++i) {
     // Free cells are at least one cell from a blocking one, so only blocking cells get 0.
     distance_[i] = static_cast<std::uint8_t>(std::min(255.0f, std::floor(exact[i])));

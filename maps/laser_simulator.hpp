@@ -9,7 +9,6 @@
 
 #include "controller/pose.hpp"
 #include "maps/clearance_map.hpp"
-#include "maps/huge_page_buffer.hpp"
 #include "maps/laser_random.hpp"
 #include "maps/occupancy_map.hpp"
 
@@ -101,9 +100,8 @@ class LaserSimulator {
   LaserNoise noise_;
   /// Distance [cells] from each cell centre to the nearest blocking cell centre, rounded down
   /// and capped at 255: a quarter of a float field's memory, so that far more of it stays in
-  /// cache (a scan is bound by the latency of these reads), on huge pages where the kernel
-  /// allows, so that the reads do not also miss the TLB. 0 = blocking.
-  HugePageBuffer distance_;
+  /// cache (a scan is bound by the latency of these reads). 0 = blocking.
+  std::vector<std::uint8_t> distance_;
   std::vector<double> beam_cos_;  ///< cos of each beam's angle in the laser frame
   std::vector<double> beam_sin_;  ///< sin of each beam's angle in the laser frame
   Xoshiro256pp rng_;         ///< noise source (maps/laser_random.hpp), seeded by the constructor

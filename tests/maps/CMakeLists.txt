@@ -8,7 +8,6 @@ add_executable(test_maps
   test_map_errors.cpp
   test_clearance_map.cpp
   test_laser_simulator.cpp
-  test_huge_page_buffer.cpp
   test_roadmap_planner.cpp)
 target_link_libraries(test_maps PRIVATE safenav_maps ${OpenCV_LIBS} GTest::gtest_main GTest::gmock
                       Threads::Threads)
