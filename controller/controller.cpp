@@ -213,12 +213,10 @@ ControlOutput Controller::step(const ControlInput& in) {
     }
   }
   const auto kind = static_cast<AvoidHeading>(p.avoid_heading);
-  const double cos_yaw = std::cos(in.pose.yaw);
-  const double sin_yaw = std::sin(in.pose.yaw);
+  // The avoided obstacle is kept in the frame of in.pose (a point: its pose's yaw is unused).
   auto remember_avoided = [&](const Obstacle& o) {
     have_avoided_ = true;
-    avoided_x_ = in.pose.x + cos_yaw * o.x - sin_yaw * o.y;
-    avoided_y_ = in.pose.y + sin_yaw * o.x + cos_yaw * o.y;
+    avoided_ = compose(in.pose, Pose2{o.x, o.y, 0.0});
     avoided_radius_ = o.radius;
   };
   if (mode_ == SteeringMode::GoToTarget && nearest >= 0 && nearest_h < p.avoid_enter_clearance) {
@@ -233,11 +231,9 @@ ControlOutput Controller::step(const ControlInput& in) {
     if (nearest >= 0) remember_avoided(obstacles[static_cast<std::size_t>(nearest)]);
     double remembered_h = std::numeric_limits<double>::infinity();
     if (have_avoided_) {
-      const double dx = avoided_x_ - in.pose.x;
-      const double dy = avoided_y_ - in.pose.y;
-      const Obstacle o{cos_yaw * dx + sin_yaw * dy, -sin_yaw * dx + cos_yaw * dy, avoided_radius_,
-                       0.0, 0.0};
-      const Barrier b = barrier(o, p.robot_radius, p.z_safe);
+      const Pose2 rel = compose(inverse(in.pose), avoided_);
+      const Barrier b =
+          barrier(Obstacle{rel.x, rel.y, avoided_radius_, 0.0, 0.0}, p.robot_radius, p.z_safe);
       if (std::abs(wrap_angle(b.bearing + z1.value)) <= p.avoid_cone && b.h + p.z_safe < polar.r) {
         remembered_h = b.h;
       }

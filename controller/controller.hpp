@@ -86,8 +86,7 @@ class Controller {
   /// leaving the mode is decided by where it is, not by whether this scan still shows it
   /// (a turn in place moves it to the edge of the field of view and back).
   bool have_avoided_{false};
-  double avoided_x_{0.0};       ///< [m]
-  double avoided_y_{0.0};       ///< [m]
+  Pose2 avoided_{};             ///< its position (yaw unused)
   double avoided_radius_{0.0};  ///< [m]
   bool arrived_{false};
   bool have_goal_{false};

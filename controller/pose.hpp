@@ -26,4 +26,18 @@ inline double wrap_angle(double a) {
   return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
 }
 
+/// The composition a * b of planar transforms: b given in a's frame, expressed in a's parent.
+inline Pose2 compose(const Pose2& a, const Pose2& b) {
+  const double c = std::cos(a.yaw);
+  const double s = std::sin(a.yaw);
+  return {a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, wrap_angle(a.yaw + b.yaw)};
+}
+
+/// The inverse of a planar transform.
+inline Pose2 inverse(const Pose2& a) {
+  const double c = std::cos(a.yaw);
+  const double s = std::sin(a.yaw);
+  return {-c * a.x - s * a.y, s * a.x - c * a.y, wrap_angle(-a.yaw)};
+}
+
 }  // namespace safenav

@@ -11,18 +11,6 @@
 
 namespace safenav::server {
 
-Pose2 compose(const Pose2& a, const Pose2& b) {
-  const double c = std::cos(a.yaw);
-  const double s = std::sin(a.yaw);
-  return {a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, wrap_angle(a.yaw + b.yaw)};
-}
-
-Pose2 inverse(const Pose2& a) {
-  const double c = std::cos(a.yaw);
-  const double s = std::sin(a.yaw);
-  return {-c * a.x - s * a.y, s * a.x - c * a.y, wrap_angle(-a.yaw)};
-}
-
 const char* to_string(EventLevel level) {
   switch (level) {
     case EventLevel::Info:

@@ -121,9 +121,4 @@ class Navigator {
   bool base_lost_reported_{false};
 };
 
-/// The composition a * b of planar transforms.
-Pose2 compose(const Pose2& a, const Pose2& b);
-/// The inverse of a planar transform.
-Pose2 inverse(const Pose2& a);
-
 }  // namespace safenav::server

@@ -18,11 +18,6 @@ std::string format_point(double x, double y) {
   return s.str();
 }
 
-Pose2 compose(const Pose2& a, const Pose2& b) {
-  const double c = std::cos(a.yaw), s = std::sin(a.yaw);
-  return {a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, wrap_angle(a.yaw + b.yaw)};
-}
-
 }  // namespace
 
 SimulatedWorld::SimulatedWorld(const maps::OccupancyMap& map, SimulationConfig config)
