@@ -11,6 +11,7 @@ add_library(safenav_maps STATIC
   clearance_map.cpp
   laser_geometry.cpp
   laser_simulator.cpp
+  laser_trace_avx512.cpp
   free_space.cpp
   grid_route.cpp
   ompl_adapters.cpp

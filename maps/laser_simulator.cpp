@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "maps/distance_field.hpp"
+#include "maps/laser_trace.hpp"
 
 namespace safenav::maps {
 namespace {
@@ -56,15 +57,41 @@ LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, 
   policy.unknown_blocks = unknown == UnknownPolicy::Blocking;
   policy.outside_blocks = false;  // beams that leave the map see nothing
   const std::vector<float> exact = distance_to_blocking(map, policy);
-  distance_.resize(exact.size());
-  for (std::size_t i = 0; i < exact.size(); ++i) {
-    // Free cells are at least one cell from a blocking one, so only blocking cells get 0.
-    distance_[i] = static_cast<std::uint8_t>(std::min(255.0f, std::floor(exact[i])));
+  layout_ = detail::FieldLayout::of(frame_.width, frame_.height);
+  distance_.assign(layout_.bytes(), 0);
+  for (int row = 0; row < frame_.height; ++row) {
+    for (int col = 0; col < frame_.width; ++col) {
+      // Free cells are at least one cell from a blocking one, so only blocking cells get 0.
+      const auto d =
+          static_cast<std::uint8_t>(std::min(255.0f, std::floor(exact[frame_.index(col, row)])));
+      distance_[layout_.offset(col, row)] = d;
+    }
   }
   for (int i = 0; i < geometry_.beams(); ++i) {
     beam_cos_.push_back(std::cos(geometry_.angle_of(geometry_.first_step + i)));
     beam_sin_.push_back(std::sin(geometry_.angle_of(geometry_.first_step + i)));
   }
+  const auto beams = static_cast<std::size_t>(geometry_.beams());
+  for (auto* v : {&cos_a_, &sin_a_, &ray_t0_, &ray_t1_, &ray_ux_, &ray_uy_, &ray_inv_ux_,
+                  &ray_inv_uy_, &hit_}) {
+    v->resize(beams);
+  }
+  ray_beam_.resize(beams);
+  if (avx512_available()) tracer_ = Tracer::Avx512;
+}
+
+bool LaserSimulator::avx512_available() const {
+  return detail::avx512_tracer_available() &&
+         layout_.bytes() < static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
+}
+
+void LaserSimulator::set_tracer(Tracer tracer) {
+  if (tracer == Tracer::Avx512 && !avx512_available()) {
+    throw std::invalid_argument(
+        "LaserSimulator::set_tracer: the AVX-512 tracer is unavailable (this CPU lacks "
+        "AVX-512F/VL, or the map has 2^31 cells or more)");
+  }
+  tracer_ = tracer;
 }
 
 void LaserSimulator::set_noise(const LaserNoise& noise) {
@@ -104,7 +131,7 @@ void LaserSimulator::advance(Ray& ray) const {
   // After clipping px, py lie in [0, w] x [0, h] up to rounding, so truncation is floor.
   int col = std::clamp(static_cast<int>(px), 0, frame_.width - 1);
   int row = std::clamp(static_cast<int>(py), 0, frame_.height - 1);
-  const int d = distance_[frame_.index(col, row)];
+  const int d = distance_[layout_.offset(col, row)];
   if (d >= 4) {  // rounded down, so d - sqrt(2) >= 2.58 cells is a safe step
     ray.t += d - std::numbers::sqrt2;
     return;
@@ -180,22 +207,76 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
   const double cos_yaw = std::cos(pose.yaw);
   const double sin_yaw = std::sin(pose.yaw);
   const double dt = geometry_.time_increment();
+  // Directions of every beam, and the queue of rays that meet the map.
+  int queued = 0;
+  for (int i = 0; i < beams; ++i) {
+    const auto b = static_cast<std::size_t>(i);
+    cos_a_[b] = cos_yaw * beam_cos_[b] - sin_yaw * beam_sin_[b];
+    sin_a_[b] = sin_yaw * beam_cos_[b] + cos_yaw * beam_sin_[b];
+    // The same direction in the grid frame (rotated by -origin.yaw).
+    const double gux = frame_.cos_yaw * cos_a_[b] + frame_.sin_yaw * sin_a_[b];
+    const double guy = -frame_.sin_yaw * cos_a_[b] + frame_.cos_yaw * sin_a_[b];
+    Ray ray;
+    start_ray(ray, o.x, o.y, gux, guy, t_max);
+    hit_[b] = kInf;
+    if (!ray.active) continue;
+    const auto q = static_cast<std::size_t>(queued++);
+    ray_t0_[q] = ray.t;
+    ray_t1_[q] = ray.t1;
+    ray_ux_[q] = ray.ux;
+    ray_uy_[q] = ray.uy;
+    ray_inv_ux_[q] = ray.inv_ux;
+    ray_inv_uy_[q] = ray.inv_uy;
+    ray_beam_[q] = i;
+  }
+  if (tracer_ == Tracer::Avx512) {
+    const detail::TraceField field{distance_.data(), layout_};
+    const detail::RayBatch batch{o.x,
+                                 o.y,
+                                 ray_t0_.data(),
+                                 ray_t1_.data(),
+                                 ray_ux_.data(),
+                                 ray_uy_.data(),
+                                 ray_inv_ux_.data(),
+                                 ray_inv_uy_.data(),
+                                 ray_beam_.data(),
+                                 queued};
+    detail::trace_avx512(field, batch, hit_.data());
+  } else {
+    trace_scalar(o.x, o.y, queued);
+  }
+  for (int i = 0; i < beams; ++i) {
+    const auto b = static_cast<std::size_t>(i);
+    double range = hit_[b] * frame_.resolution;
+    const double tau = i * dt;
+    for (const MovingCircle& p : people) {
+      range = std::min(range, ray_circle(pose.x, pose.y, cos_a_[b], sin_a_[b], p.x + p.vx * tau,
+                                         p.y + p.vy * tau, p.radius));
+    }
+    if (std::isfinite(range)) {
+      if (noise_.dropout_probability > 0.0 && rng_.uniform() < noise_.dropout_probability) {
+        range = kInf;
+      } else if (noise_.range_stddev > 0.0) {
+        range += noise_.range_stddev * gaussian_(rng_);
+      }
+    }
+    ranges_out[b] = (range >= geometry_.range_min && range <= geometry_.range_max)
+                        ? static_cast<float>(range)
+                        : kNoReturn;
+  }
+}
+
+void LaserSimulator::trace_scalar(double ox, double oy, int count) {
   // Rays are traced in batches, interleaved step by step: one ray's steps form a chain of
   // dependent memory loads, and interleaving lets the CPU overlap several chains.
   constexpr int kBatch = 16;
   Ray rays[kBatch];
-  double cos_a[kBatch];
-  double sin_a[kBatch];
-  for (int first = 0; first < beams; first += kBatch) {
-    const int n = std::min(kBatch, beams - first);
+  for (int first = 0; first < count; first += kBatch) {
+    const int n = std::min(kBatch, count - first);
     for (int k = 0; k < n; ++k) {
-      const std::size_t i = static_cast<std::size_t>(first + k);
-      cos_a[k] = cos_yaw * beam_cos_[i] - sin_yaw * beam_sin_[i];
-      sin_a[k] = sin_yaw * beam_cos_[i] + cos_yaw * beam_sin_[i];
-      // The same direction in the grid frame (rotated by -origin.yaw).
-      const double gux = frame_.cos_yaw * cos_a[k] + frame_.sin_yaw * sin_a[k];
-      const double guy = -frame_.sin_yaw * cos_a[k] + frame_.cos_yaw * sin_a[k];
-      start_ray(rays[k], o.x, o.y, gux, guy, t_max);
+      const auto q = static_cast<std::size_t>(first + k);
+      rays[k] = Ray{ox,         oy,         ray_ux_[q], ray_uy_[q], ray_inv_ux_[q], ray_inv_uy_[q],
+                    ray_t0_[q], ray_t1_[q], kInf,       true};
     }
     for (bool any = true; any;) {
       any = false;
@@ -207,23 +288,7 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
       }
     }
     for (int k = 0; k < n; ++k) {
-      const int i = first + k;
-      double range = rays[k].hit * frame_.resolution;
-      const double tau = i * dt;
-      for (const MovingCircle& p : people) {
-        range = std::min(range, ray_circle(pose.x, pose.y, cos_a[k], sin_a[k], p.x + p.vx * tau,
-                                           p.y + p.vy * tau, p.radius));
-      }
-      if (std::isfinite(range)) {
-        if (noise_.dropout_probability > 0.0 && rng_.uniform() < noise_.dropout_probability) {
-          range = kInf;
-        } else if (noise_.range_stddev > 0.0) {
-          range += noise_.range_stddev * gaussian_(rng_);
-        }
-      }
-      ranges_out[static_cast<std::size_t>(i)] =
-          (range >= geometry_.range_min && range <= geometry_.range_max) ? static_cast<float>(range)
-                                                                         : kNoReturn;
+      hit_[static_cast<std::size_t>(ray_beam_[static_cast<std::size_t>(first + k)])] = rays[k].hit;
     }
   }
 }

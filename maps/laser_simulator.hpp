@@ -10,6 +10,7 @@
 #include "controller/pose.hpp"
 #include "maps/clearance_map.hpp"
 #include "maps/laser_random.hpp"
+#include "maps/laser_trace.hpp"
 #include "maps/occupancy_map.hpp"
 
 namespace safenav::maps {
@@ -74,6 +75,16 @@ class LaserSimulator {
   /// max_range [m]. Exposed for tests and for the controller's ground-truth checks.
   double cast(double x, double y, double angle, double max_range) const;
 
+  /// How scan() traces its rays: both give the same ranges (to rounding); the vector kernel is
+  /// several times faster and is the default where the CPU has AVX-512.
+  enum class Tracer { Scalar, Avx512 };
+  /// True if this machine runs Tracer::Avx512 (and the map is small enough for its 32-bit
+  /// indices: under 2^31 cells).
+  bool avx512_available() const;
+  /// Selects the tracer; std::invalid_argument if Avx512 is asked for where it is unavailable.
+  void set_tracer(Tracer tracer);
+  Tracer tracer() const { return tracer_; }
+
   const LaserGeometry& geometry() const { return geometry_; }
   const LaserNoise& noise() const { return noise_; }
   void set_noise(const LaserNoise& noise);
@@ -93,17 +104,27 @@ class LaserSimulator {
   /// One sphere-tracing step or one short exact grid walk; clears ray.active when done.
   void advance(Ray& ray) const;
   double cast_grid(double ox, double oy, double ux, double uy, double t_max) const;
-  bool blocking(int col, int row) const { return distance_[frame_.index(col, row)] == 0; }
+  /// Traces the queued rays of scan() with the scalar tracer into hit_.
+  void trace_scalar(double ox, double oy, int count);
+  bool blocking(int col, int row) const { return distance_[layout_.offset(col, row)] == 0; }
 
   GridFrame frame_;
   LaserGeometry geometry_;
   LaserNoise noise_;
   /// Distance [cells] from each cell centre to the nearest blocking cell centre, rounded down
   /// and capped at 255: a quarter of a float field's memory, so that far more of it stays in
-  /// cache (a scan is bound by the latency of these reads). 0 = blocking.
+  /// cache (a scan is bound by the latency of these reads). 0 = blocking. Tiled by layout_.
   std::vector<std::uint8_t> distance_;
+  detail::FieldLayout layout_;
   std::vector<double> beam_cos_;  ///< cos of each beam's angle in the laser frame
   std::vector<double> beam_sin_;  ///< sin of each beam's angle in the laser frame
+  Tracer tracer_{Tracer::Scalar};
+  /// Per-beam scratch of scan(), sized once: directions in the map frame and in the grid frame,
+  /// the clipped rays (a queue of the beams that meet the map), and the traced hits [cells].
+  std::vector<double> cos_a_, sin_a_;
+  std::vector<double> ray_t0_, ray_t1_, ray_ux_, ray_uy_, ray_inv_ux_, ray_inv_uy_;
+  std::vector<std::int32_t> ray_beam_;
+  std::vector<double> hit_;
   Xoshiro256pp rng_;         ///< noise source (maps/laser_random.hpp), seeded by the constructor
   ZigguratNormal gaussian_;  ///< N(0, 1) from rng_
 };
