@@ -11,6 +11,7 @@ add_library(safenav_maps STATIC
   clearance_map.cpp
   laser_geometry.cpp
   laser_simulator.cpp
+  laser_trace.cpp
   laser_trace_avx512.cpp
   free_space.cpp
   grid_route.cpp
@@ -25,3 +26,7 @@ target_include_directories(safenav_maps SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${
 # The bundled default map (maps/default/), for the server's --map default and the simulator.
 target_compile_definitions(safenav_maps PUBLIC
   SAFENAV_DEFAULT_MAP_YAML="${CMAKE_CURRENT_SOURCE_DIR}/default/depot.yaml")
+# The two ray tracing kernels must round alike (bit-identical scans whichever runs): no fused
+# multiply-adds, whatever -march a build adds.
+set_source_files_properties(laser_trace.cpp laser_trace_avx512.cpp
+  PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -14,8 +13,6 @@ namespace safenav::maps {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-/// Cells walked exactly before the distance field is consulted again.
-constexpr int kWalkCells = 16;
 
 void validate_noise(const LaserNoise& noise) {
   if (!std::isfinite(noise.range_stddev) || noise.range_stddev < 0.0) {
@@ -50,7 +47,11 @@ double ray_circle(double ox, double oy, double ux, double uy, double cx, double 
 
 LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, LaserNoise noise,
                                std::uint64_t seed, UnknownPolicy unknown)
-    : frame_(map.frame()), geometry_(std::move(geometry)), noise_(noise), rng_(seed) {
+    : frame_(map.frame()),
+      geometry_(std::move(geometry)),
+      noise_(noise),
+      queue_(geometry_.beams()),
+      rng_(seed) {
   geometry_.validate();
   validate_noise(noise_);
   BlockingPolicy policy;
@@ -72,16 +73,12 @@ LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, 
     beam_sin_.push_back(std::sin(geometry_.angle_of(geometry_.first_step + i)));
   }
   const auto beams = static_cast<std::size_t>(geometry_.beams());
-  for (auto* v : {&cos_a_, &sin_a_, &ray_t0_, &ray_t1_, &ray_ux_, &ray_uy_, &ray_inv_ux_,
-                  &ray_inv_uy_, &hit_}) {
-    v->resize(beams);
-  }
-  ray_beam_.resize(beams);
+  for (auto* v : {&cos_a_, &sin_a_, &hit_}) v->resize(beams);
   if (avx512_available()) tracer_ = Tracer::Avx512;
 }
 
 bool LaserSimulator::avx512_available() const {
-  return detail::avx512_tracer_available() &&
+  return detail::avx512_available() &&
          layout_.bytes() < static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
 }
 
@@ -99,92 +96,14 @@ void LaserSimulator::set_noise(const LaserNoise& noise) {
   noise_ = noise;
 }
 
-void LaserSimulator::start_ray(Ray& ray, double ox, double oy, double ux, double uy,
-                               double t_max) const {
-  // One division per axis, reused by every grid walk of the ray.
-  const double inv_ux = ux != 0.0 ? 1.0 / ux : 0.0;
-  const double inv_uy = uy != 0.0 ? 1.0 / uy : 0.0;
-  ray = Ray{ox, oy, ux, uy, inv_ux, inv_uy, 0.0, t_max, kInf, false};
-  auto clip = [&ray](double o, double u, double inv, double hi) {
-    if (u == 0.0) return o >= 0.0 && o < hi;
-    double a = (0.0 - o) * inv;
-    double b = (hi - o) * inv;
-    if (a > b) std::swap(a, b);
-    ray.t = std::max(ray.t, a);
-    ray.t1 = std::min(ray.t1, b);
-    return ray.t <= ray.t1;
-  };
-  ray.active = clip(ox, ux, inv_ux, frame_.width) && clip(oy, uy, inv_uy, frame_.height);
-}
-
-// Sphere tracing: at a point in cell c, no blocking cell is nearer than
-// distance(c) - sqrt(2) cells (half a diagonal for the point's offset from c's centre, half for
-// the blocking cell's extent), so stepping that far cannot skip one. Near obstacles the ray
-// walks the grid cell by cell (Amanatides & Woo) and ends at the exact entry distance.
-void LaserSimulator::advance(Ray& ray) const {
-  if (ray.t > ray.t1) {
-    ray.active = false;
-    return;
-  }
-  const double px = ray.ox + ray.t * ray.ux;
-  const double py = ray.oy + ray.t * ray.uy;
-  // After clipping px, py lie in [0, w] x [0, h] up to rounding, so truncation is floor.
-  int col = std::clamp(static_cast<int>(px), 0, frame_.width - 1);
-  int row = std::clamp(static_cast<int>(py), 0, frame_.height - 1);
-  const int d = distance_[layout_.offset(col, row)];
-  if (d >= 4) {  // rounded down, so d - sqrt(2) >= 2.58 cells is a safe step
-    ray.t += d - std::numbers::sqrt2;
-    return;
-  }
-  if (d == 0) {
-    ray.hit = ray.t;
-    ray.active = false;
-    return;
-  }
-  const int step_x = ray.ux > 0.0 ? 1 : -1;
-  const int step_y = ray.uy > 0.0 ? 1 : -1;
-  const double delta_x = ray.ux != 0.0 ? std::abs(ray.inv_ux) : kInf;
-  const double delta_y = ray.uy != 0.0 ? std::abs(ray.inv_uy) : kInf;
-  double next_x = ray.ux != 0.0 ? ray.t + ((ray.ux > 0.0 ? col + 1 : col) - px) * ray.inv_ux : kInf;
-  double next_y = ray.uy != 0.0 ? ray.t + ((ray.uy > 0.0 ? row + 1 : row) - py) * ray.inv_uy : kInf;
-  double entry = ray.t;
-  for (int k = 0; k < kWalkCells; ++k) {
-    if (next_x < next_y) {
-      col += step_x;
-      entry = next_x;
-      next_x += delta_x;
-    } else {
-      row += step_y;
-      entry = next_y;
-      next_y += delta_y;
-    }
-    if (entry > ray.t1 || !frame_.contains(col, row)) {
-      ray.active = false;
-      return;
-    }
-    if (blocking(col, row)) {
-      ray.hit = entry;
-      ray.active = false;
-      return;
-    }
-  }
-  ray.t = entry;
-}
-
-double LaserSimulator::cast_grid(double ox, double oy, double ux, double uy, double t_max) const {
-  Ray ray;
-  start_ray(ray, ox, oy, ux, uy, t_max);
-  while (ray.active) advance(ray);
-  return ray.hit;
-}
-
 double LaserSimulator::cast(double x, double y, double angle, double max_range) const {
   if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(angle) || !(max_range > 0.0)) {
     return kInf;
   }
   const Point2 o = frame_.world_to_grid(x, y);
   const double a = angle - frame_.origin.yaw;
-  const double t = cast_grid(o.x, o.y, std::cos(a), std::sin(a), max_range / frame_.resolution);
+  const double t = detail::trace_one({distance_.data(), layout_}, o.x, o.y, std::cos(a),
+                                     std::sin(a), max_range / frame_.resolution);
   return t * frame_.resolution;
 }
 
@@ -207,43 +126,31 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
   const double cos_yaw = std::cos(pose.yaw);
   const double sin_yaw = std::sin(pose.yaw);
   const double dt = geometry_.time_increment();
-  // Directions of every beam, and the queue of rays that meet the map.
-  int queued = 0;
-  for (int i = 0; i < beams; ++i) {
-    const auto b = static_cast<std::size_t>(i);
-    cos_a_[b] = cos_yaw * beam_cos_[b] - sin_yaw * beam_sin_[b];
-    sin_a_[b] = sin_yaw * beam_cos_[b] + cos_yaw * beam_sin_[b];
-    // The same direction in the grid frame (rotated by -origin.yaw).
-    const double gux = frame_.cos_yaw * cos_a_[b] + frame_.sin_yaw * sin_a_[b];
-    const double guy = -frame_.sin_yaw * cos_a_[b] + frame_.cos_yaw * sin_a_[b];
-    Ray ray;
-    start_ray(ray, o.x, o.y, gux, guy, t_max);
-    hit_[b] = kInf;
-    if (!ray.active) continue;
-    const auto q = static_cast<std::size_t>(queued++);
-    ray_t0_[q] = ray.t;
-    ray_t1_[q] = ray.t1;
-    ray_ux_[q] = ray.ux;
-    ray_uy_[q] = ray.uy;
-    ray_inv_ux_[q] = ray.inv_ux;
-    ray_inv_uy_[q] = ray.inv_uy;
-    ray_beam_[q] = i;
-  }
-  if (tracer_ == Tracer::Avx512) {
-    const detail::TraceField field{distance_.data(), layout_};
-    const detail::RayBatch batch{o.x,
-                                 o.y,
-                                 ray_t0_.data(),
-                                 ray_t1_.data(),
-                                 ray_ux_.data(),
-                                 ray_uy_.data(),
-                                 ray_inv_ux_.data(),
-                                 ray_inv_uy_.data(),
-                                 ray_beam_.data(),
-                                 queued};
-    detail::trace_avx512(field, batch, hit_.data());
+  const detail::BeamFan fan{o.x,
+                            o.y,
+                            cos_yaw,
+                            sin_yaw,
+                            frame_.cos_yaw,
+                            frame_.sin_yaw,
+                            t_max,
+                            beam_cos_.data(),
+                            beam_sin_.data(),
+                            beams};
+  const detail::TraceField field{distance_.data(), layout_};
+  // A laser farther than its range from the map sees none of it (people are still drawn).
+  if (!detail::field_in_reach(layout_, o.x, o.y, t_max)) {
+    for (int i = 0; i < beams; ++i) {
+      const auto b = static_cast<std::size_t>(i);
+      cos_a_[b] = cos_yaw * beam_cos_[b] - sin_yaw * beam_sin_[b];
+      sin_a_[b] = sin_yaw * beam_cos_[b] + cos_yaw * beam_sin_[b];
+      hit_[b] = kInf;
+    }
+  } else if (tracer_ == Tracer::Avx512) {
+    detail::queue_rays_avx512(layout_, fan, cos_a_.data(), sin_a_.data(), hit_.data(), queue_);
+    detail::trace_avx512(field, queue_, hit_.data());
   } else {
-    trace_scalar(o.x, o.y, queued);
+    detail::queue_rays(layout_, fan, cos_a_.data(), sin_a_.data(), hit_.data(), queue_);
+    detail::trace(field, queue_, hit_.data());
   }
   for (int i = 0; i < beams; ++i) {
     const auto b = static_cast<std::size_t>(i);
@@ -263,33 +170,6 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
     ranges_out[b] = (range >= geometry_.range_min && range <= geometry_.range_max)
                         ? static_cast<float>(range)
                         : kNoReturn;
-  }
-}
-
-void LaserSimulator::trace_scalar(double ox, double oy, int count) {
-  // Rays are traced in batches, interleaved step by step: one ray's steps form a chain of
-  // dependent memory loads, and interleaving lets the CPU overlap several chains.
-  constexpr int kBatch = 16;
-  Ray rays[kBatch];
-  for (int first = 0; first < count; first += kBatch) {
-    const int n = std::min(kBatch, count - first);
-    for (int k = 0; k < n; ++k) {
-      const auto q = static_cast<std::size_t>(first + k);
-      rays[k] = Ray{ox,         oy,         ray_ux_[q], ray_uy_[q], ray_inv_ux_[q], ray_inv_uy_[q],
-                    ray_t0_[q], ray_t1_[q], kInf,       true};
-    }
-    for (bool any = true; any;) {
-      any = false;
-      for (int k = 0; k < n; ++k) {
-        if (rays[k].active) {
-          advance(rays[k]);
-          any = true;
-        }
-      }
-    }
-    for (int k = 0; k < n; ++k) {
-      hit_[static_cast<std::size_t>(ray_beam_[static_cast<std::size_t>(first + k)])] = rays[k].hit;
-    }
   }
 }
 

@@ -75,11 +75,11 @@ class LaserSimulator {
   /// max_range [m]. Exposed for tests and for the controller's ground-truth checks.
   double cast(double x, double y, double angle, double max_range) const;
 
-  /// How scan() traces its rays: both give the same ranges (to rounding); the vector kernel is
-  /// several times faster and is the default where the CPU has AVX-512.
+  /// How scan() traces its rays: both give bit-identical ranges (maps/laser_trace.hpp); the
+  /// vector kernel is faster and is the default where the CPU has AVX-512.
   enum class Tracer { Scalar, Avx512 };
   /// True if this machine runs Tracer::Avx512 (and the map is small enough for its 32-bit
-  /// indices: under 2^31 cells).
+  /// offsets: under 2^31 cells).
   bool avx512_available() const;
   /// Selects the tracer; std::invalid_argument if Avx512 is asked for where it is unavailable.
   void set_tracer(Tracer tracer);
@@ -90,24 +90,6 @@ class LaserSimulator {
   void set_noise(const LaserNoise& noise);
 
  private:
-  /// A ray being traced, in grid coordinates [cells].
-  struct Ray {
-    double ox{0.0}, oy{0.0}, ux{0.0}, uy{0.0};
-    double inv_ux{0.0}, inv_uy{0.0};  ///< 1 / ux, 1 / uy (0 where the component is 0: unused)
-    double t{0.0};                    ///< current distance along the ray [cells]
-    double t1{0.0};   ///< end of the ray's part inside the map (and within range) [cells]
-    double hit{0.0};  ///< result once inactive [cells]; +infinity = nothing hit
-    bool active{false};
-  };
-  /// Clips a ray to the map; inactive with hit = +infinity if it misses the map.
-  void start_ray(Ray& ray, double ox, double oy, double ux, double uy, double t_max) const;
-  /// One sphere-tracing step or one short exact grid walk; clears ray.active when done.
-  void advance(Ray& ray) const;
-  double cast_grid(double ox, double oy, double ux, double uy, double t_max) const;
-  /// Traces the queued rays of scan() with the scalar tracer into hit_.
-  void trace_scalar(double ox, double oy, int count);
-  bool blocking(int col, int row) const { return distance_[layout_.offset(col, row)] == 0; }
-
   GridFrame frame_;
   LaserGeometry geometry_;
   LaserNoise noise_;
@@ -119,12 +101,10 @@ class LaserSimulator {
   std::vector<double> beam_cos_;  ///< cos of each beam's angle in the laser frame
   std::vector<double> beam_sin_;  ///< sin of each beam's angle in the laser frame
   Tracer tracer_{Tracer::Scalar};
-  /// Per-beam scratch of scan(), sized once: directions in the map frame and in the grid frame,
-  /// the clipped rays (a queue of the beams that meet the map), and the traced hits [cells].
-  std::vector<double> cos_a_, sin_a_;
-  std::vector<double> ray_t0_, ray_t1_, ray_ux_, ray_uy_, ray_inv_ux_, ray_inv_uy_;
-  std::vector<std::int32_t> ray_beam_;
-  std::vector<double> hit_;
+  /// Scratch of scan(), sized once: each beam's direction in the map frame and traced hit
+  /// [cells], and the rays that meet the map.
+  std::vector<double> cos_a_, sin_a_, hit_;
+  detail::RayQueue queue_;
   Xoshiro256pp rng_;         ///< noise source (maps/laser_random.hpp), seeded by the constructor
   ZigguratNormal gaussian_;  ///< N(0, 1) from rng_
 };

@@ -1,18 +1,26 @@
 #pragma once
-// Ray tracing kernels of the simulated laser (internal to safenav_maps). Every kernel returns, for
-// each ray, the exact distance at which it enters its first blocking cell of the distance field
-// (sphere tracing while far from obstacles, a cell-by-cell walk near them), so all kernels agree
-// with each other and with a plain grid walk to rounding.
+// Ray tracing kernels of the simulated laser (internal to safenav_maps).
+//
+// A ray enters its first blocking cell at an exact distance; both kernels find it by the same
+// rule, step for step. Each step reads the distance d [cells] of the ray's cell:
+//   d = 0        the ray entered a blocking cell: the result is the current distance t;
+//   d >= 3       sphere step: t += d - sqrt(2) (no blocking cell is nearer, see laser_trace.cpp);
+//   d = 1 or 2   grid walk: into the neighbour whose shared edge the ray crosses first
+//                (Amanatides & Woo), t = the exact distance of that edge.
+// The scalar kernel runs rays one step at a time, 16 interleaved; the AVX-512 kernel runs 32 in
+// vector lanes. They perform the same floating-point operations in the same order (the AVX-512
+// file is compiled without FMA contraction), so they return bit-identical results.
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace safenav::maps::detail {
 
 /// Where each cell's byte lives in the laser's distance field. The field is tiled, not row-major:
 /// 64 x 64-cell pages (4 KiB, row-major over the map) of 8 x 8 lines of 8 x 8 cells (64 bytes,
 /// one cache line). A ray, and the fan of neighbouring beams around it, then touches the same
-/// lines and pages whichever way it points; row-major, a ray along +x met a new page every row.
+/// lines and pages whichever way it points; row-major, a ray along +x met a new line every row.
 struct FieldLayout {
   int width{0};          ///< [cells]
   int height{0};         ///< [cells]
@@ -41,27 +49,54 @@ struct TraceField {
   FieldLayout layout;
 };
 
-/// Rays sharing one origin, already clipped to the map: ray k starts at t0[k] <= t1[k] [cells]
-/// along the unit direction (ux[k], uy[k]) from (ox, oy) [cells] and its result goes to
+/// The beams of one scan: a fan of directions from one origin.
+struct BeamFan {
+  double ox{0.0}, oy{0.0};              ///< origin in grid coordinates [cells]
+  double cos_yaw{1.0}, sin_yaw{0.0};    ///< the laser's heading in the map frame
+  double grid_cos{1.0}, grid_sin{0.0};  ///< the map origin's yaw (map frame -> grid frame)
+  double t_max{0.0};                    ///< range limit [cells]
+  const double* beam_cos{nullptr};      ///< per beam, cos of its angle in the laser frame
+  const double* beam_sin{nullptr};      ///< per beam, sin of its angle in the laser frame
+  int count{0};                         ///< beams
+};
+
+/// Rays waiting to be traced, structure of arrays: ray k starts at t0[k] <= t1[k] [cells] along
+/// the unit grid-frame direction (ux[k], uy[k]) from (ox, oy), and its result goes to
 /// hit[out[k]]. inv_ux = 1 / ux, or 0 where ux = 0 (likewise inv_uy).
-struct RayBatch {
+struct RayQueue {
+  explicit RayQueue(int capacity);
   double ox{0.0}, oy{0.0};
-  const double* t0{nullptr};
-  const double* t1{nullptr};
-  const double* ux{nullptr};
-  const double* uy{nullptr};
-  const double* inv_ux{nullptr};
-  const double* inv_uy{nullptr};
-  const std::int32_t* out{nullptr};
+  std::vector<double> t0, t1, ux, uy, inv_ux, inv_uy;
+  std::vector<std::int32_t> out;
   int count{0};
 };
 
-/// True if this CPU (and OS) runs the AVX-512 kernel.
-bool avx512_tracer_available();
+/// False if a laser at (ox, oy) [cells] cannot see the field within t_max [cells], or the point
+/// is not finite: the tracers are then not called (their arithmetic assumes finite points).
+inline bool field_in_reach(const FieldLayout& layout, double ox, double oy, double t_max) {
+  return ox > -t_max && ox < layout.width + t_max && oy > -t_max && oy < layout.height + t_max;
+}
 
-/// Traces every ray of `batch` 16 at a time in AVX-512 lanes, a finished lane taking the next
-/// ray; writes hit[out[k]] [cells], +infinity for no blocking cell up to t1. Precondition:
-/// avx512_tracer_available() and layout.bytes() < 2^31.
-void trace_avx512(const TraceField& field, const RayBatch& batch, double* hit);
+/// Clips a ray from (ox, oy) along (ux, uy) to the field and to [0, t_max]; false if nothing of
+/// it is inside. Sets *t0, *t1, *inv_ux, *inv_uy as RayQueue stores them.
+bool clip_ray(const FieldLayout& layout, double ox, double oy, double ux, double uy, double t_max,
+              double* t0, double* t1, double* inv_ux, double* inv_uy);
+
+/// Scalar kernels. queue_rays: each beam's map-frame direction into cos_a[i], sin_a[i], hit[i] =
+/// +infinity, and the beams that meet the field into `queue`. trace: hit[out[k]] [cells] for
+/// every queued ray (+infinity: nothing blocks it up to t1).
+void queue_rays(const FieldLayout& layout, const BeamFan& fan, double* cos_a, double* sin_a,
+                double* hit, RayQueue& queue);
+void trace(const TraceField& field, const RayQueue& queue, double* hit);
+/// One ray, for LaserSimulator::cast(): the distance [cells] to its first blocking cell.
+double trace_one(const TraceField& field, double ox, double oy, double ux, double uy, double t_max);
+
+/// True if this CPU (and OS) runs the AVX-512 kernels.
+bool avx512_available();
+/// The same as queue_rays / trace, in AVX-512 (same results, bit for bit). Precondition:
+/// avx512_available() and layout.bytes() < 2^31 (32-bit gather offsets).
+void queue_rays_avx512(const FieldLayout& layout, const BeamFan& fan, double* cos_a, double* sin_a,
+                       double* hit, RayQueue& queue);
+void trace_avx512(const TraceField& field, const RayQueue& queue, double* hit);
 
 }  // namespace safenav::maps::detail

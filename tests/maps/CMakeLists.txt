@@ -8,6 +8,7 @@ add_executable(test_maps
   test_map_errors.cpp
   test_clearance_map.cpp
   test_laser_simulator.cpp
+  test_laser_tracers.cpp
   test_roadmap_planner.cpp)
 target_link_libraries(test_maps PRIVATE safenav_maps ${OpenCV_LIBS} GTest::gtest_main GTest::gmock
                       Threads::Threads)

@@ -331,8 +331,15 @@ double dda_entry(const OccupancyMap& map, bool unknown_blocks, double gx, double
   }
 }
 
+/// The tracers this machine runs (the scalar one always; AVX-512 where the CPU has it).
+std::vector<LaserSimulator::Tracer> tracers(const LaserSimulator& sim) {
+  std::vector<LaserSimulator::Tracer> all{LaserSimulator::Tracer::Scalar};
+  if (sim.avx512_available()) all.push_back(LaserSimulator::Tracer::Avx512);
+  return all;
+}
+
 /// Every beam of many seeded random poses (a tenth of them outside the map) on real maps, with
-/// noise off, against the DDA oracle: scan() to float rounding, cast() to 1e-9 m.
+/// noise off, against the DDA oracle: scan() to float rounding with each tracer, cast() to 1e-9 m.
 TEST(LaserSimulator, EveryBeamMatchesACellByCellWalkOnRealMaps) {
   const std::filesystem::path shared = std::filesystem::path(SAFENAV_SHARED_DIR) / "maps";
   const char* maps[] = {"nav2_depot/depot.yaml", "willow_garage_2010/willow-2010-02-18-0.10.yaml",
@@ -350,42 +357,46 @@ TEST(LaserSimulator, EveryBeamMatchesACellByCellWalkOnRealMaps) {
                    ", seed " + std::to_string(seed));
       const LaserGeometry g = LaserGeometry::utm_30lx();
       LaserSimulator sim(map, g, {0.0, 0.0}, seed, policy);
-      std::vector<float> ranges(static_cast<std::size_t>(g.beams()));
-      std::mt19937 rng(seed);
-      std::uniform_real_distribution<double> unit(0.0, 1.0);
-      const Pose2 o = map.origin();
-      const double res = map.resolution();
-      int mismatches = 0;
-      for (int k = 0; k < 12 && mismatches < 10; ++k) {
-        Point2 p;
-        if (k % 10 == 9) {  // outside the map: beams enter it from its edge
-          const double gx = -0.2 * map.width(), gy = unit(rng) * map.height();
-          p = {o.x + res * (std::cos(o.yaw) * gx - std::sin(o.yaw) * gy),
-               o.y + res * (std::sin(o.yaw) * gx + std::cos(o.yaw) * gy)};
-        } else {
-          p = random_free_point(map, rng);
-        }
-        const Pose2 pose{p.x, p.y, (2.0 * unit(rng) - 1.0) * kPi};
-        sim.scan(pose, {}, ranges);
-        // The oracle's own map-to-grid transform.
-        const double gx = (std::cos(o.yaw) * (p.x - o.x) + std::sin(o.yaw) * (p.y - o.y)) / res;
-        const double gy = (-std::sin(o.yaw) * (p.x - o.x) + std::cos(o.yaw) * (p.y - o.y)) / res;
-        for (int i = 0; i < g.beams() && mismatches < 10; ++i) {
-          const double a = pose.yaw + (g.first_step + i - g.front_step) * 2.0 * kPi / 1440.0;
-          const double t = dda_entry(map, unknown_blocks, gx, gy, std::cos(a - o.yaw),
-                                     std::sin(a - o.yaw), g.range_max / res);
-          const double want = t * res;
-          const float got = ranges[static_cast<std::size_t>(i)];
-          const bool valid = want >= g.range_min && want <= g.range_max;
-          const double cast = sim.cast(p.x, p.y, a, g.range_max);
-          const bool scan_ok =
-              valid ? std::abs(got - want) <= 1e-6 * std::max(1.0, want) : std::isinf(got);
-          const bool cast_ok = std::isinf(want) ? std::isinf(cast) : std::abs(cast - want) < 1e-9;
-          if (!scan_ok || !cast_ok) {
-            ++mismatches;
-            ADD_FAILURE() << "pose " << pose.x << ", " << pose.y << ", " << pose.yaw << " beam "
-                          << i << ": oracle " << want << " m, scan " << got << " m, cast " << cast
-                          << " m";
+      for (const LaserSimulator::Tracer tracer : tracers(sim)) {
+        sim.set_tracer(tracer);
+        SCOPED_TRACE(tracer == LaserSimulator::Tracer::Scalar ? "scalar tracer" : "AVX-512 tracer");
+        std::vector<float> ranges(static_cast<std::size_t>(g.beams()));
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> unit(0.0, 1.0);
+        const Pose2 o = map.origin();
+        const double res = map.resolution();
+        int mismatches = 0;
+        for (int k = 0; k < 12 && mismatches < 10; ++k) {
+          Point2 p;
+          if (k % 10 == 9) {  // outside the map: beams enter it from its edge
+            const double gx = -0.2 * map.width(), gy = unit(rng) * map.height();
+            p = {o.x + res * (std::cos(o.yaw) * gx - std::sin(o.yaw) * gy),
+                 o.y + res * (std::sin(o.yaw) * gx + std::cos(o.yaw) * gy)};
+          } else {
+            p = random_free_point(map, rng);
+          }
+          const Pose2 pose{p.x, p.y, (2.0 * unit(rng) - 1.0) * kPi};
+          sim.scan(pose, {}, ranges);
+          // The oracle's own map-to-grid transform.
+          const double gx = (std::cos(o.yaw) * (p.x - o.x) + std::sin(o.yaw) * (p.y - o.y)) / res;
+          const double gy = (-std::sin(o.yaw) * (p.x - o.x) + std::cos(o.yaw) * (p.y - o.y)) / res;
+          for (int i = 0; i < g.beams() && mismatches < 10; ++i) {
+            const double a = pose.yaw + (g.first_step + i - g.front_step) * 2.0 * kPi / 1440.0;
+            const double t = dda_entry(map, unknown_blocks, gx, gy, std::cos(a - o.yaw),
+                                       std::sin(a - o.yaw), g.range_max / res);
+            const double want = t * res;
+            const float got = ranges[static_cast<std::size_t>(i)];
+            const bool valid = want >= g.range_min && want <= g.range_max;
+            const double cast = sim.cast(p.x, p.y, a, g.range_max);
+            const bool scan_ok =
+                valid ? std::abs(got - want) <= 1e-6 * std::max(1.0, want) : std::isinf(got);
+            const bool cast_ok = std::isinf(want) ? std::isinf(cast) : std::abs(cast - want) < 1e-9;
+            if (!scan_ok || !cast_ok) {
+              ++mismatches;
+              ADD_FAILURE() << "pose " << pose.x << ", " << pose.y << ", " << pose.yaw << " beam "
+                            << i << ": oracle " << want << " m, scan " << got << " m, cast " << cast
+                            << " m";
+            }
           }
         }
       }
