@@ -76,6 +76,23 @@ struct RoadmapPlanner::Impl {
                               std::vector<Point2>* route) const;
 };
 
+/// What check_roadmap_pieces() learnt about LazyPRM's unchecked edges.
+struct PieceCheck {
+  std::vector<std::uint8_t> state;  ///< EdgeState of each input edge
+  /// A spanning forest of the valid subgraph: its pieces are the valid subgraph's pieces.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> forest;
+  std::size_t checked{0};       ///< segment checks done
+  std::size_t cross_region{0};  ///< edges found invalid without a check (ends in two regions)
+};
+
+/// The pieces of the valid subgraph of an unchecked roadmap with as few segment checks as
+/// possible, so that connect_roadmap_pieces() can join them: edges shortest first over a
+/// union-find; an edge whose ends are already in one piece stays unchecked (it cannot change
+/// the pieces), one whose ends lie in different free regions is invalid without a check (a valid
+/// segment's cells are 4-connected), the others are checked. Deterministic.
+PieceCheck check_roadmap_pieces(const FreeSpace& space, const std::vector<Point2>& vertices,
+                                const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges);
+
 /// What connect_roadmap_pieces() did.
 struct RepairResult {
   std::size_t edges_added{0};
@@ -85,8 +102,9 @@ struct RepairResult {
 
 /// Joins pieces of the roadmap (`edges`, pairs a < b) that lie in one free region: straight
 /// valid edges to nearby milestones, then bounded grid searches whose shortened routes are
-/// appended to `vertices` (edges appended to `edges`; nothing if !add_edges, e.g. LazyPRM whose
-/// edges are not checked yet). `index` covers the original vertices. Deterministic.
+/// appended to `vertices` (edges appended to `edges`, which must all be valid: for LazyPRM, the
+/// forest of check_roadmap_pieces(); nothing if !add_edges). `index` covers the original
+/// vertices. Deterministic.
 RepairResult connect_roadmap_pieces(const FreeSpace& space, std::vector<Point2>* vertices,
                                     const MilestoneIndex& index, bool add_edges,
                                     std::vector<std::pair<std::uint32_t, std::uint32_t>>* edges);

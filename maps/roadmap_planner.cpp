@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 
@@ -182,17 +183,54 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
                         clearance->frame().resolution;
     index.build(vertices, std::max(2.0 * std::sqrt(area / std::max<std::size_t>(n, 1)),
                                    clearance->frame().resolution));
-    const RepairResult repair = connect_roadmap_pieces(*space, &vertices, index,
-                                                       !lazy && !stop.stop_requested(), &edge_list);
-    if (vertices.size() != n) {  // grid links added milestones
+    // LazyPRM: the valid pieces of its unchecked roadmap (a fraction of the edges checked), so
+    // that the repair joins them as it does PRM's; the other edges stay for queries to check.
+    std::vector<std::uint8_t> known(edge_list.size(), lazy ? kEdgeUnchecked : kEdgeValid);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> forest;
+    if (lazy && !stop.stop_requested()) {
+      PieceCheck pieces = check_roadmap_pieces(*space, vertices, edge_list);
+      known = std::move(pieces.state);
+      forest = std::move(pieces.forest);
+      report.build_checked_edges = pieces.checked;
+    }
+    std::vector<std::pair<std::uint32_t, std::uint32_t>>& valid_edges = lazy ? forest : edge_list;
+    const std::size_t before_repair = valid_edges.size();
+    const RepairResult repair =
+        connect_roadmap_pieces(*space, &vertices, index, !stop.stop_requested(), &valid_edges);
+    if (lazy) {
+      edge_list.insert(edge_list.end(), forest.begin() + static_cast<std::ptrdiff_t>(before_repair),
+                       forest.end());
+    }
+    known.resize(edge_list.size(), kEdgeValid);  // the repair's edges (all of PRM's) are checked
+    if (vertices.size() != n) {                  // grid links added milestones
       index.build(vertices, std::max(2.0 * std::sqrt(area / static_cast<double>(n)),
                                      clearance->frame().resolution));
     }
     report.repair_edges = repair.edges_added;
     report.split_regions = repair.split_regions;
     report.grid_links = repair.grid_links;
-    std::sort(edge_list.begin(), edge_list.end());
-    edge_list.erase(std::unique(edge_list.begin(), edge_list.end()), edge_list.end());
+    // Sorted and without duplicates; an edge's learnt state survives (a repair edge never
+    // repeats a checked OMPL edge: those joined pieces already or were invalid).
+    if (lazy) {
+      std::vector<std::uint32_t> order(edge_list.size());
+      std::iota(order.begin(), order.end(), 0u);
+      std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return edge_list[a] != edge_list[b] ? edge_list[a] < edge_list[b] : known[a] > known[b];
+      });
+      std::vector<std::pair<std::uint32_t, std::uint32_t>> unique_edges;
+      std::vector<std::uint8_t> unique_known;
+      for (const std::uint32_t e : order) {
+        if (!unique_edges.empty() && unique_edges.back() == edge_list[e]) continue;
+        unique_edges.push_back(edge_list[e]);
+        unique_known.push_back(known[e]);
+      }
+      edge_list = std::move(unique_edges);
+      known = std::move(unique_known);
+    } else {
+      std::sort(edge_list.begin(), edge_list.end());
+      edge_list.erase(std::unique(edge_list.begin(), edge_list.end()), edge_list.end());
+      known.assign(edge_list.size(), kEdgeValid);
+    }
     edge_count = edge_list.size();
     const std::size_t nv = vertices.size();
     offsets.assign(nv + 1, 0);
@@ -225,7 +263,8 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
     std::sort(milestone_cells.begin(), milestone_cells.end());
     edge_state = std::make_unique<std::atomic<std::uint8_t>[]>(edge_count);
     for (std::size_t e = 0; e < edge_count; ++e) {
-      edge_state[e].store(lazy ? kEdgeUnchecked : kEdgeValid, std::memory_order_relaxed);
+      edge_state[e].store(known[e], std::memory_order_relaxed);
+      report.unchecked_edges += known[e] == kEdgeUnchecked;
     }
     if (stop.stop_requested()) {
       report.status = PlanStatus::Cancelled;
@@ -255,6 +294,10 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
         m << "roadmap built: " << report.milestones << " milestones, " << report.edges << " edges ("
           << report.repair_edges << " joining pieces, " << report.grid_links
           << " of them along grid routes) in " << report.build_time_s << " s";
+        if (config.algorithm == PlannerAlgorithm::LazyPRM) {
+          m << "; " << report.build_checked_edges << " edges checked to find its pieces, "
+            << report.unchecked_edges << " left for queries to check";
+        }
         if (report.split_regions > 0) {
           m << "; " << report.split_regions
             << " free region(s) still in several roadmap pieces (queries between them use the "

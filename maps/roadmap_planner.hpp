@@ -20,7 +20,9 @@ namespace safenav::maps {
 enum class PlannerAlgorithm : std::uint8_t {
   PRM,      ///< k-nearest PRM (k = 10), edges collision-checked while building
   PRMstar,  ///< PRM* (k grows as e(1 + 1/d) log n): denser, shorter routes, slower build
-  LazyPRM,  ///< edges checked only when a query first uses them (fast build)
+  /// Edges checked only where needed: at build, those that decide which pieces the repair must
+  /// join; the rest when a query first uses them (faster build, slower first queries)
+  LazyPRM,
 };
 
 /// Planner parameters. The route keeps robot_radius + z_safe + margin from every blocking cell.
@@ -87,6 +89,10 @@ struct BuildReport {
   std::size_t repair_edges{0};   ///< edges added to join roadmap pieces of one free region
   std::size_t grid_links{0};     ///< pieces joined along a grid route (its points are milestones)
   std::size_t split_regions{0};  ///< free regions whose milestones are still in several pieces
+  /// LazyPRM: edges segment-checked while building (to find the valid pieces the repair joins).
+  std::size_t build_checked_edges{0};
+  /// LazyPRM: edges left for queries to check on first use (0 for PRM and PRM*).
+  std::size_t unchecked_edges{0};
 };
 
 /// A PRM roadmap over one map and one required clearance. Construction builds the roadmap (can

@@ -92,16 +92,27 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
   for (const auto& [m, d] : goal_links) to_goal[m] = d;
   auto point_of = [&](std::uint32_t v) { return v == S ? s : v == G ? g : vertices[v]; };
 
+  // Repeatable whatever the edge cache holds (LazyPRM: it fills as queries run, from any thread):
+  // entries are totally ordered, so the order in which the valid ones pop depends only on which
+  // edges are valid, not on which are known to be. An unchecked edge pushes an entry that a
+  // known-valid one would have pruned only if a cheaper valid entry for its vertex pops first,
+  // and a known-invalid edge's entry would only have been popped and dropped.
   struct Entry {
     double f;     // cost so far + heuristic [m]
     double cost;  // [m]
     std::uint32_t v, from, edge;
-    bool operator>(const Entry& o) const { return f > o.f; }
+    bool operator>(const Entry& o) const {
+      if (f != o.f) return f > o.f;
+      if (v != o.v) return v > o.v;
+      if (from != o.from) return from > o.from;
+      return edge > o.edge;
+    }
   };
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   auto push = [&](std::uint32_t from, std::uint32_t to, double len, std::uint32_t edge) {
     const double c = cost[from] + len;
-    if (closed[to] || c >= cost[to]) return;
+    // Strictly cheaper only: an equal-cost entry must stay to compete in the total order.
+    if (closed[to] || c > cost[to]) return;
     // Only a checked edge may lower the best cost: an unchecked one could still prove invalid.
     if (edge == kNone || edge_state[edge].load(std::memory_order_relaxed) == kEdgeValid) {
       cost[to] = c;

@@ -2,7 +2,9 @@
 // (a hall whose milestones' k nearest neighbours all lie on its own side of a door), and every
 // query between such pieces would fall back to the slow grid search. Straight edges from the
 // milestones of the smaller pieces to nearby milestones of other pieces of the same region, found
-// with the same exact segment check, join most of them at build time.
+// with the same exact segment check, join most of them at build time. LazyPRM's unchecked roadmap
+// first learns its valid pieces with as few checks as possible (check_roadmap_pieces), then gets
+// the same repair.
 
 #include <algorithm>
 #include <cmath>
@@ -151,6 +153,49 @@ bool bridge_piece(const FreeSpace& space, const std::vector<Point2>& vertices,
 }
 
 }  // namespace
+
+PieceCheck check_roadmap_pieces(const FreeSpace& space, const std::vector<Point2>& vertices,
+                                const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges) {
+  const auto n = static_cast<std::uint32_t>(vertices.size());
+  std::vector<int> region(n);
+  for (std::uint32_t v = 0; v < n; ++v) region[v] = space.component(vertices[v].x, vertices[v].y);
+  auto length = [&](const std::pair<std::uint32_t, std::uint32_t>& e) {
+    const double dx = vertices[e.first].x - vertices[e.second].x;
+    const double dy = vertices[e.first].y - vertices[e.second].y;
+    return dx * dx + dy * dy;
+  };
+  // Shortest first: short edges are the likeliest valid, so pieces grow early and most longer
+  // edges (those that cross a wall between two rooms already joined through the door) are
+  // never checked.
+  std::vector<std::uint32_t> order(edges.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::vector<double> len(edges.size());
+  for (std::size_t e = 0; e < edges.size(); ++e) len[e] = length(edges[e]);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return len[a] != len[b] ? len[a] < len[b] : a < b;
+  });
+  PieceCheck out;
+  out.state.assign(edges.size(), kEdgeUnchecked);
+  DisjointSets sets(n);
+  for (const std::uint32_t e : order) {
+    const auto [a, b] = edges[e];
+    if (sets.find(a) == sets.find(b)) continue;
+    if (region[a] != region[b]) {
+      out.state[e] = kEdgeInvalid;
+      ++out.cross_region;
+      continue;
+    }
+    ++out.checked;
+    if (space.valid_segment(vertices[a], vertices[b])) {
+      out.state[e] = kEdgeValid;
+      out.forest.push_back(edges[e]);
+      sets.unite(a, b);
+    } else {
+      out.state[e] = kEdgeInvalid;
+    }
+  }
+  return out;
+}
 
 RepairResult connect_roadmap_pieces(const FreeSpace& space, std::vector<Point2>* vertices_io,
                                     const MilestoneIndex& index, bool add_edges,
