@@ -1,6 +1,8 @@
 // Maps benchmarks: map load + clearance field (largest shared map, synthetic 4000 x 4000),
 // roadmap build (5000 milestones) and query latency (median / p99), one 1081-beam scan.
 //   build/bench/bench_maps --benchmark_min_time=1
+// Roadmap rows: --benchmark_filter='Roadmap' (algorithm:0/1/2 = PRM / PRM* / LazyPRM; the
+// LazyPRM query row is its cold case, the ...Warm row the same pairs after 1000 other queries).
 // The synthetic map: 200 m x 200 m at 0.05 m, 20 m halls with 0.1 m walls, a 2 m door in
 // every wall and 1500 random shelves (a quarter drawn unknown); deterministic.
 
@@ -120,6 +122,8 @@ void BM_RoadmapBuildSynthetic4000(benchmark::State& state) {
   state.counters["edges"] = static_cast<double>(report.edges);
   state.counters["repair_edges"] = static_cast<double>(report.repair_edges);
   state.counters["split_regions"] = static_cast<double>(report.split_regions);
+  state.counters["checked_at_build"] = static_cast<double>(report.build_checked_edges);
+  state.counters["unchecked_edges"] = static_cast<double>(report.unchecked_edges);
 }
 BENCHMARK(BM_RoadmapBuildSynthetic4000)
     ->Arg(static_cast<int>(PlannerAlgorithm::PRM))
@@ -135,9 +139,10 @@ double thread_cpu_us() {
   return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
 }
 
-/// Query latency over 1000 seeded random valid pairs: median and p99 as counters [us].
-void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const GridFrame& frame) {
-  std::mt19937 rng(7);
+/// 1000 seeded random pairs of valid points.
+std::vector<std::pair<Pose2, Pose2>> random_pairs(const RoadmapPlanner& planner,
+                                                  const GridFrame& frame, unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> gx(0, frame.width), gy(0, frame.height);
   std::vector<std::pair<Pose2, Pose2>> pairs;
   while (pairs.size() < 1000) {
@@ -147,6 +152,12 @@ void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const
       pairs.push_back({{a.x, a.y, 0.0}, {b.x, b.y, 0.0}});
     }
   }
+  return pairs;
+}
+
+/// Query latency over 1000 seeded random valid pairs: median and p99 as counters [us].
+void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const GridFrame& frame) {
+  const auto pairs = random_pairs(planner, frame, 7);
   std::vector<double> us, cpu_us;
   std::size_t k = 0, fallbacks = 0, exact = 0, unreachable = 0;
   for (auto _ : state) {
@@ -184,6 +195,22 @@ void BM_RoadmapQuerySynthetic4000(benchmark::State& state) {
 BENCHMARK(BM_RoadmapQuerySynthetic4000)
     ->Arg(static_cast<int>(PlannerAlgorithm::PRM))
     ->Arg(static_cast<int>(PlannerAlgorithm::PRMstar))
+    ->Arg(static_cast<int>(PlannerAlgorithm::LazyPRM))
+    ->ArgName("algorithm")
+    ->Iterations(1000)
+    ->Unit(benchmark::kMicrosecond);
+
+/// LazyPRM after 1000 other random queries (seed 8, untimed) have checked the edges they used:
+/// the same 1000 timed pairs as BM_RoadmapQuerySynthetic4000, whose LazyPRM row is the cold case.
+void BM_RoadmapQuerySynthetic4000Warm(benchmark::State& state) {
+  const auto algorithm = static_cast<PlannerAlgorithm>(state.range(0));
+  const RoadmapPlanner planner(synthetic_clearance(), segway_config(algorithm));
+  for (const auto& [s, g] : random_pairs(planner, synthetic_clearance()->frame(), 8)) {
+    benchmark::DoNotOptimize(planner.plan(s, g));
+  }
+  query_latency(state, planner, synthetic_clearance()->frame());
+}
+BENCHMARK(BM_RoadmapQuerySynthetic4000Warm)
     ->Arg(static_cast<int>(PlannerAlgorithm::LazyPRM))
     ->ArgName("algorithm")
     ->Iterations(1000)
