@@ -338,4 +338,28 @@ bool RoadmapPlanner::is_valid_segment(Point2 a, Point2 b) const {
 }
 std::vector<Point2> RoadmapPlanner::milestones() const { return impl_->vertices; }
 
+std::vector<RoadmapEdge> RoadmapPlanner::edges() const {
+  const Impl& m = *impl_;
+  std::vector<RoadmapEdge> out(m.edge_count);
+  for (std::uint32_t v = 0; v + 1 < m.offsets.size(); ++v) {
+    for (std::uint32_t j = m.offsets[v]; j < m.offsets[v + 1]; ++j) {
+      if (v > m.targets[j]) continue;  // each undirected edge once, from its smaller end
+      RoadmapEdge& e = out[m.edge_ids[j]];
+      e.a = m.vertices[v];
+      e.b = m.vertices[m.targets[j]];
+      switch (m.edge_state[m.edge_ids[j]].load(std::memory_order_relaxed)) {
+        case kEdgeValid:
+          e.validity = EdgeValidity::Valid;
+          break;
+        case kEdgeInvalid:
+          e.validity = EdgeValidity::Invalid;
+          break;
+        default:
+          e.validity = EdgeValidity::Unchecked;
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace safenav::maps

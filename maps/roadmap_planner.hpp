@@ -95,6 +95,16 @@ struct BuildReport {
   std::size_t unchecked_edges{0};
 };
 
+/// What is known about one roadmap edge (LazyPRM learns it as queries use the edge).
+enum class EdgeValidity : std::uint8_t { Unchecked, Valid, Invalid };
+
+/// One undirected roadmap edge [m].
+struct RoadmapEdge {
+  Point2 a;
+  Point2 b;
+  EdgeValidity validity{EdgeValidity::Unchecked};
+};
+
 /// A PRM roadmap over one map and one required clearance. Construction builds the roadmap (can
 /// take a second on big maps: run it on a worker thread; it touches no shared state and stops
 /// promptly when `stop` is triggered). plan() is const and thread safe: several threads may query
@@ -122,6 +132,9 @@ class RoadmapPlanner {
   bool is_valid_segment(Point2 a, Point2 b) const;
   /// Roadmap vertices [m] (e.g. for drawing it).
   std::vector<Point2> milestones() const;
+  /// Roadmap edges and what is known about them at this moment (e.g. for drawing the roadmap;
+  /// safe to call while other threads query).
+  std::vector<RoadmapEdge> edges() const;
 
  private:
   struct Impl;

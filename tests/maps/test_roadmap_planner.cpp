@@ -82,10 +82,11 @@ class Oracle {
     int c = 0, r = 0;
     return cell_of(x, y, &c, &r) && !blocked_[index(c, r)] ? region_[index(c, r)] : -1;
   }
-  /// Samples the segment every resolution/4; true if every sample is free.
-  bool free_segment(Point2 a, Point2 b, Point2* bad) const {
+  /// Samples the segment every `step` [m] (resolution/4 by default); true if every sample is free.
+  bool free_segment(Point2 a, Point2 b, Point2* bad, double step = 0.0) const {
     const double len = std::hypot(b.x - a.x, b.y - a.y);
-    const int steps = std::max(1, static_cast<int>(std::ceil(len / (map_.resolution() / 4))));
+    if (step <= 0.0) step = map_.resolution() / 4;
+    const int steps = std::max(1, static_cast<int>(std::ceil(len / step)));
     for (int k = 0; k <= steps; ++k) {
       const double t = static_cast<double>(k) / steps;
       const Point2 p{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)};
@@ -452,7 +453,10 @@ TEST(RoadmapPlanner, SameSeedSameRoutesInAnyQueryOrder) {
   const OccupancyMap map =
       OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
                          "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml");
-  for (const PlannerAlgorithm algorithm : {PlannerAlgorithm::PRMstar, PlannerAlgorithm::PRM}) {
+  // LazyPRM too: b has learnt other edges first (its cache differs), and its queries run in the
+  // opposite order, yet every route must be bit-identical.
+  for (const PlannerAlgorithm algorithm :
+       {PlannerAlgorithm::PRMstar, PlannerAlgorithm::PRM, PlannerAlgorithm::LazyPRM}) {
     const PlannerConfig c = test_config(algorithm);
     const RoadmapPlanner a(map, c), b(map, c);
     const Oracle oracle(map, c.required_clearance());
@@ -461,6 +465,11 @@ TEST(RoadmapPlanner, SameSeedSameRoutesInAnyQueryOrder) {
     for (int k = 0; k < 30; ++k) {
       const Point2 s = oracle.random_free(rng), g = oracle.random_free(rng);
       pairs.push_back({{s.x, s.y, 0.0}, {g.x, g.y, 0.5}});
+    }
+    std::mt19937 other(32);
+    for (int k = 0; k < 20; ++k) {
+      const Point2 s = oracle.random_free(other), g = oracle.random_free(other);
+      b.plan({s.x, s.y, 0.0}, {g.x, g.y, 0.0});
     }
     std::vector<PlanResult> from_a, from_b(pairs.size());
     for (const auto& [s, g] : pairs) from_a.push_back(a.plan(s, g));
@@ -481,6 +490,53 @@ TEST(RoadmapPlanner, SameSeedSameRoutesInAnyQueryOrder) {
     }
     EXPECT_GE(routes, 10);
   }
+}
+
+/// What the edges' learnt states say, against the oracle: a valid edge must be free by it; an
+/// invalid one must be invalid by the planner's own segment check (the cache stores that check's
+/// answer) and is counted as `confirmed` if the oracle, sampling every res/64, also finds it
+/// blocked (the planner's cell traversal also rejects segments that merely clip a blocked
+/// cell's corner, which sampling can miss).
+struct EdgeTally {
+  std::size_t unchecked{0}, invalid{0}, confirmed{0};
+};
+void tally_edges(const Oracle& oracle, const RoadmapPlanner& planner, double resolution,
+                 EdgeTally* tally) {
+  for (const RoadmapEdge& e : planner.edges()) {
+    Point2 bad{};
+    if (e.validity == EdgeValidity::Valid) {
+      ASSERT_TRUE(oracle.free_segment(e.a, e.b, &bad)) << "blocked at " << bad.x << ", " << bad.y;
+    } else if (e.validity == EdgeValidity::Invalid) {
+      ASSERT_FALSE(planner.is_valid_segment(e.a, e.b));
+      ++tally->invalid;
+      tally->confirmed += !oracle.free_segment(e.a, e.b, &bad, resolution / 64);
+    } else {
+      ++tally->unchecked;
+    }
+  }
+}
+
+TEST(RoadmapPlannerShared, LazyPrmOnEveryMapJoinsItsPiecesAndLearnsEdgesCorrectly) {
+  EdgeTally before, after;
+  int maps_with_routes = 0;
+  for (const auto& yaml : test::shared_map_yamls()) {
+    const OccupancyMap map = OccupancyMap::load(yaml);
+    const RoadmapPlanner planner(map, test_config(PlannerAlgorithm::LazyPRM));
+    SCOPED_TRACE(yaml.string() + ": " + planner.build_report().message);
+    ASSERT_EQ(planner.build_report().status, PlanStatus::Exact);
+    EXPECT_EQ(planner.build_report().split_regions, 0u);
+    const Oracle oracle(map, planner.config().required_clearance());
+    tally_edges(oracle, planner, map.resolution(), &before);
+    int exact = 0;
+    check_random_pairs(map, planner, 2027, 50, &exact);
+    maps_with_routes += exact > 0;
+    tally_edges(oracle, planner, map.resolution(), &after);
+  }
+  EXPECT_GE(maps_with_routes, 8);
+  // Lazy indeed: the build left edges unchecked, and the queries checked some of them.
+  EXPECT_GT(before.unchecked, 1000u);
+  EXPECT_LT(after.unchecked, before.unchecked);
+  EXPECT_GE(after.confirmed, after.invalid * 99 / 100) << after.invalid << " invalid edges";
 }
 
 TEST(RoadmapPlanner, PiecesOfOneFreeRegionAreJoinedAtBuild) {
@@ -512,6 +568,60 @@ TEST(RoadmapPlanner, GoalThatSeesNoMilestoneIsLinkedByTheGridWithinItsBudget) {
   EXPECT_EQ(out.status, PlanStatus::Timeout);
   EXPECT_THAT(out.message, HasSubstr("grid_search_cells = 1"));
   EXPECT_TRUE(out.waypoints.empty());
+}
+
+/// 16 x 8 m, res 0.1: room A (x < 7.5 m) and room B (8.0 .. 12.0 m) split by a 0.5 m wall with a
+/// 1 m door at y in [6, 7) m; room C (x > 12.2 m) is walled off from B without a door.
+OccupancyMap three_rooms_map() {
+  const int w = 160, h = 80;
+  std::vector<CellState> cells(static_cast<std::size_t>(w) * h, CellState::Free);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const bool wall_ab = c >= 75 && c < 80 && !(r >= 60 && r < 70);
+      if (wall_ab || c == 120 || c == 121) {
+        cells[static_cast<std::size_t>(r) * w + static_cast<std::size_t>(c)] = CellState::Occupied;
+      }
+    }
+  }
+  return OccupancyMap::from_cells(cells, w, h, 0.1);
+}
+
+TEST(RoadmapPlanner, LazyPrmJoinsRoomsWhoseUncheckedEdgesCrossTheWall) {
+  const OccupancyMap map = three_rooms_map();
+  const Pose2 start{2.0, 1.5, 0.0}, goal{10.0, 1.5, 0.5};
+  int through_wall = 0, unchecked_through_wall = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    PlannerConfig c = test_config(PlannerAlgorithm::LazyPRM);
+    c.seed = seed;
+    c.milestones = 24;  // sparse: k-nearest edges reach across the wall, few pass the door
+    // Far too few cells for a grid route from room to room: the roadmap must carry the query.
+    c.grid_search_cells = 300;
+    const Oracle oracle(map, c.required_clearance());
+    ASSERT_EQ(oracle.region(start.x, start.y), oracle.region(goal.x, goal.y));
+    const RoadmapPlanner planner(map, c);
+    SCOPED_TRACE("seed " + std::to_string(seed) + ": " + planner.build_report().message);
+    // The premise: the lazy roadmap's edges run straight through the wall.
+    for (const RoadmapEdge& e : planner.edges()) {
+      Point2 bad{};
+      if (e.a.x < 12.0 && e.b.x < 12.0 && (e.a.x < 7.75) != (e.b.x < 7.75) &&
+          !oracle.free_segment(e.a, e.b, &bad)) {
+        ++through_wall;
+        unchecked_through_wall += e.validity == EdgeValidity::Unchecked;
+        EXPECT_NE(e.validity, EdgeValidity::Valid);
+      }
+    }
+    EXPECT_EQ(planner.build_report().split_regions, 0u);
+    const PlanResult res = planner.plan(start, goal);
+    ASSERT_EQ(res.status, PlanStatus::Exact) << res.message;
+    EXPECT_FALSE(res.used_grid_fallback);
+    EXPECT_EQ(check_route(oracle, res, start, goal), "");
+    // Room C has no door: unreachable, whatever the unchecked edges through its wall suggest.
+    const PlanResult none = planner.plan(start, {14.0, 4.0, 0.0});
+    EXPECT_EQ(none.status, PlanStatus::Unreachable);
+    EXPECT_THAT(none.message, HasSubstr("not connected"));
+  }
+  EXPECT_GT(through_wall, 200);  // 20 roadmaps
+  EXPECT_GT(unchecked_through_wall, 100);
 }
 
 }  // namespace
