@@ -173,7 +173,7 @@ PlannerConfig test_config(PlannerAlgorithm algorithm = PlannerAlgorithm::PRM) {
 
 /// Plans between seeded random free pairs; every outcome must agree with the oracle.
 void check_random_pairs(const OccupancyMap& map, const RoadmapPlanner& planner, unsigned seed,
-                        int pairs, int* exact_out = nullptr) {
+                        int pairs, int* exact_out = nullptr, int* grid_out = nullptr) {
   const Oracle oracle(map, planner.config().required_clearance());
   if (oracle.free_cells() < 2) {
     GTEST_SKIP() << map.source() << ": no free cell keeps the required clearance";
@@ -191,6 +191,7 @@ void check_random_pairs(const OccupancyMap& map, const RoadmapPlanner& planner, 
       ASSERT_EQ(res.status, PlanStatus::Exact) << res.message;
       ASSERT_EQ(check_route(oracle, res, start, goal), "");
       ++exact;
+      if (grid_out) *grid_out += res.used_grid_fallback;
     } else {
       ASSERT_EQ(res.status, PlanStatus::Unreachable) << res.message;
       EXPECT_THAT(res.message, HasSubstr("not connected"));
@@ -518,7 +519,7 @@ void tally_edges(const Oracle& oracle, const RoadmapPlanner& planner, double res
 
 TEST(RoadmapPlannerShared, LazyPrmOnEveryMapJoinsItsPiecesAndLearnsEdgesCorrectly) {
   EdgeTally before, after;
-  int maps_with_routes = 0;
+  int maps_with_routes = 0, routes = 0, grid = 0;
   for (const auto& yaml : test::shared_map_yamls()) {
     const OccupancyMap map = OccupancyMap::load(yaml);
     const RoadmapPlanner planner(map, test_config(PlannerAlgorithm::LazyPRM));
@@ -528,11 +529,14 @@ TEST(RoadmapPlannerShared, LazyPrmOnEveryMapJoinsItsPiecesAndLearnsEdgesCorrectl
     const Oracle oracle(map, planner.config().required_clearance());
     tally_edges(oracle, planner, map.resolution(), &before);
     int exact = 0;
-    check_random_pairs(map, planner, 2027, 50, &exact);
+    check_random_pairs(map, planner, 2027, 50, &exact, &grid);
     maps_with_routes += exact > 0;
+    routes += exact;
     tally_edges(oracle, planner, map.resolution(), &after);
   }
   EXPECT_GE(maps_with_routes, 8);
+  // The roadmap answers, not the grid search (a split valid subgraph would leave it to the grid).
+  EXPECT_LE(grid, routes / 100) << routes << " routes";
   // Lazy indeed: the build left edges unchecked, and the queries checked some of them.
   EXPECT_GT(before.unchecked, 1000u);
   EXPECT_LT(after.unchecked, before.unchecked);
