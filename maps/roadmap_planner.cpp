@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
@@ -212,20 +212,20 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
     // Sorted and without duplicates; an edge's learnt state survives (a repair edge never
     // repeats a checked OMPL edge: those joined pieces already or were invalid).
     if (lazy) {
-      std::vector<std::uint32_t> order(edge_list.size());
-      std::iota(order.begin(), order.end(), 0u);
-      std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-        return edge_list[a] != edge_list[b] ? edge_list[a] < edge_list[b] : known[a] > known[b];
-      });
-      std::vector<std::pair<std::uint32_t, std::uint32_t>> unique_edges;
-      std::vector<std::uint8_t> unique_known;
-      for (const std::uint32_t e : order) {
-        if (!unique_edges.empty() && unique_edges.back() == edge_list[e]) continue;
-        unique_edges.push_back(edge_list[e]);
-        unique_known.push_back(known[e]);
+      // (a, b, kEdgeInvalid - state) sorted: of a repeated pair, a learnt state comes first.
+      std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint8_t>> records(edge_list.size());
+      for (std::size_t e = 0; e < edge_list.size(); ++e) {
+        records[e] = {edge_list[e].first, edge_list[e].second,
+                      static_cast<std::uint8_t>(kEdgeInvalid - known[e])};
       }
-      edge_list = std::move(unique_edges);
-      known = std::move(unique_known);
+      std::sort(records.begin(), records.end());
+      edge_list.clear();
+      known.clear();
+      for (const auto& [a, b, inverted] : records) {
+        if (!edge_list.empty() && edge_list.back() == std::pair{a, b}) continue;
+        edge_list.emplace_back(a, b);
+        known.push_back(static_cast<std::uint8_t>(kEdgeInvalid - inverted));
+      }
     } else {
       std::sort(edge_list.begin(), edge_list.end());
       edge_list.erase(std::unique(edge_list.begin(), edge_list.end()), edge_list.end());

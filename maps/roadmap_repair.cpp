@@ -159,25 +159,20 @@ PieceCheck check_roadmap_pieces(const FreeSpace& space, const std::vector<Point2
   const auto n = static_cast<std::uint32_t>(vertices.size());
   std::vector<int> region(n);
   for (std::uint32_t v = 0; v < n; ++v) region[v] = space.component(vertices[v].x, vertices[v].y);
-  auto length = [&](const std::pair<std::uint32_t, std::uint32_t>& e) {
-    const double dx = vertices[e.first].x - vertices[e.second].x;
-    const double dy = vertices[e.first].y - vertices[e.second].y;
-    return dx * dx + dy * dy;
-  };
   // Shortest first: short edges are the likeliest valid, so pieces grow early and most longer
   // edges (those that cross a wall between two rooms already joined through the door) are
-  // never checked.
-  std::vector<std::uint32_t> order(edges.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::vector<double> len(edges.size());
-  for (std::size_t e = 0; e < edges.size(); ++e) len[e] = length(edges[e]);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return len[a] != len[b] ? len[a] < len[b] : a < b;
-  });
+  // never checked. (squared length [m^2], edge), sorted: ties go to the lower edge index.
+  std::vector<std::pair<double, std::uint32_t>> order(edges.size());
+  for (std::uint32_t e = 0; e < edges.size(); ++e) {
+    const double dx = vertices[edges[e].first].x - vertices[edges[e].second].x;
+    const double dy = vertices[edges[e].first].y - vertices[edges[e].second].y;
+    order[e] = {dx * dx + dy * dy, e};
+  }
+  std::sort(order.begin(), order.end());
   PieceCheck out;
   out.state.assign(edges.size(), kEdgeUnchecked);
   DisjointSets sets(n);
-  for (const std::uint32_t e : order) {
+  for (const auto& [unused_length, e] : order) {
     const auto [a, b] = edges[e];
     if (sets.find(a) == sets.find(b)) continue;
     if (region[a] != region[b]) {
