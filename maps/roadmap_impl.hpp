@@ -76,6 +76,13 @@ struct RoadmapPlanner::Impl {
                               std::vector<Point2>* route) const;
 };
 
+/// FreeSpace::valid_segment() with a one-cell look at the midpoint first: most invalid roadmap
+/// edges cross a wall or shelf whose blocked band covers their middle, and the midpoint's cell
+/// is one the segment touches, so the answer is the same, often far sooner.
+inline bool valid_edge(const FreeSpace& space, Point2 a, Point2 b) {
+  return space.valid_point(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)) && space.valid_segment(a, b);
+}
+
 /// What check_roadmap_pieces() learnt about LazyPRM's unchecked edges.
 struct PieceCheck {
   std::vector<std::uint8_t> state;  ///< EdgeState of each input edge

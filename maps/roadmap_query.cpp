@@ -133,7 +133,7 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
     if (e.edge != kNone) {
       std::uint8_t state = edge_state[e.edge].load(std::memory_order_relaxed);
       if (state == kEdgeUnchecked) {
-        state = space->valid_segment(point_of(e.from), point_of(e.v)) ? kEdgeValid : kEdgeInvalid;
+        state = valid_edge(*space, point_of(e.from), point_of(e.v)) ? kEdgeValid : kEdgeInvalid;
         edge_state[e.edge].store(state, std::memory_order_relaxed);
       }
       if (state == kEdgeInvalid) continue;
