@@ -209,8 +209,9 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
     report.repair_edges = repair.edges_added;
     report.split_regions = repair.split_regions;
     report.grid_links = repair.grid_links;
-    // Sorted and without duplicates; an edge's learnt state survives (a repair edge never
-    // repeats a checked OMPL edge: those joined pieces already or were invalid).
+    // Sorted and without duplicates, keeping what is known of each edge. (A repair edge joins two
+    // pieces, so it never repeats an OMPL edge: an unchecked one lies within a piece, a checked
+    // one was invalid or made its ends one piece; the merge is only a guard.)
     if (lazy) {
       // (a, b, kEdgeInvalid - state) sorted: of a repeated pair, a learnt state comes first.
       std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint8_t>> records(edge_list.size());
