@@ -527,7 +527,9 @@ TEST(RoadmapPlannerShared, LazyPrmOnEveryMapJoinsItsPiecesAndLearnsEdgesCorrectl
     ASSERT_EQ(planner.build_report().status, PlanStatus::Exact);
     EXPECT_EQ(planner.build_report().split_regions, 0u);
     const Oracle oracle(map, planner.config().required_clearance());
-    tally_edges(oracle, planner, map.resolution(), &before);
+    for (const RoadmapEdge& e : planner.edges()) {
+      before.unchecked += e.validity == EdgeValidity::Unchecked;
+    }
     int exact = 0;
     check_random_pairs(map, planner, 2027, 50, &exact, &grid);
     maps_with_routes += exact > 0;
