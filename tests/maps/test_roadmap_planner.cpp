@@ -403,27 +403,52 @@ TEST(RoadmapPlanner, ConcurrentQueriesOnOnePlanner) {
   const OccupancyMap map =
       OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
                          "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml");
-  const RoadmapPlanner planner(map, test_config(PlannerAlgorithm::LazyPRM));
+  // LazyPRM: the threads check and cache edges concurrently.
+  const PlannerConfig config = test_config(PlannerAlgorithm::LazyPRM);
+  const RoadmapPlanner planner(map, config);
+  const Oracle oracle(map, config.required_clearance());
+  auto pairs_of = [&](int t) {
+    std::mt19937 rng(100 + static_cast<unsigned>(t));
+    std::vector<std::pair<Pose2, Pose2>> pairs;
+    for (int k = 0; k < 25; ++k) {
+      const Point2 s = oracle.random_free(rng), g = oracle.random_free(rng);
+      pairs.push_back({{s.x, s.y, 0.0}, {g.x, g.y, 0.0}});
+    }
+    return pairs;
+  };
   std::vector<std::thread> threads;
   std::vector<int> failures(4, 0);
+  std::vector<std::vector<PlanResult>> results(4);
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&, t] {
-      const Oracle oracle(map, planner.config().required_clearance());
-      std::mt19937 rng(100 + static_cast<unsigned>(t));
-      for (int k = 0; k < 25; ++k) {
-        const Point2 s = oracle.random_free(rng), g = oracle.random_free(rng);
-        const PlanResult res = planner.plan({s.x, s.y, 0.0}, {g.x, g.y, 0.0});
+      for (const auto& [s, g] : pairs_of(t)) {
+        const PlanResult res = planner.plan(s, g);
         const bool same = oracle.region(s.x, s.y) == oracle.region(g.x, g.y);
-        if (same ? (res.status != PlanStatus::Exact ||
-                    !check_route(oracle, res, {s.x, s.y, 0.0}, {g.x, g.y, 0.0}).empty())
+        if (same ? (res.status != PlanStatus::Exact || !check_route(oracle, res, s, g).empty())
                  : res.status != PlanStatus::Unreachable) {
           ++failures[static_cast<std::size_t>(t)];
         }
+        results[static_cast<std::size_t>(t)].push_back(res);
       }
     });
   }
   for (auto& th : threads) th.join();
   EXPECT_EQ(failures, std::vector<int>(4, 0));
+  // The same routes as one planner answering alone, in sequence (repeatability under threads).
+  const RoadmapPlanner alone(map, config);
+  for (int t = 0; t < 4; ++t) {
+    const auto pairs = pairs_of(t);
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const PlanResult& got = results[static_cast<std::size_t>(t)][k];
+      const PlanResult want = alone.plan(pairs[k].first, pairs[k].second);
+      ASSERT_EQ(got.status, want.status) << "thread " << t << " query " << k;
+      ASSERT_EQ(got.waypoints.size(), want.waypoints.size()) << "thread " << t << " query " << k;
+      for (std::size_t i = 0; i < got.waypoints.size(); ++i) {
+        EXPECT_EQ(got.waypoints[i].x, want.waypoints[i].x);
+        EXPECT_EQ(got.waypoints[i].y, want.waypoints[i].y);
+      }
+    }
+  }
 }
 
 TEST(RoadmapPlanner, NoFreeSpaceAtAllIsReported) {
