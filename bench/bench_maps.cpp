@@ -2,7 +2,9 @@
 // roadmap build (5000 milestones) and query latency (median / p99), one 1081-beam scan.
 //   build/bench/bench_maps --benchmark_min_time=1
 // Roadmap rows: --benchmark_filter='Roadmap' (algorithm:0/1/2 = PRM / PRM* / LazyPRM; the
-// LazyPRM query row is its cold case, the ...Warm row the same pairs after 1000 other queries).
+// LazyPRM query row is its cold case, the ...Warm row the same pairs after 1000 other queries;
+// the ...Interleaved rows compare PRM, PRM* and LazyPRM build by build and query by query, at the
+// same moment; their Time column is the whole run, read the counters).
 // The synthetic map: 200 m x 200 m at 0.05 m, 20 m halls with 0.1 m walls, a 2 m door in
 // every wall and 1500 random shelves (a quarter drawn unknown); deterministic.
 
@@ -14,6 +16,7 @@
 #include <filesystem>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "maps/clearance_map.hpp"
@@ -110,6 +113,13 @@ void BM_ClearanceSynthetic4000(benchmark::State& state) {
 }
 BENCHMARK(BM_ClearanceSynthetic4000)->Unit(benchmark::kMillisecond);
 
+/// CPU time of the calling thread [us] (immune to preemption by other processes).
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+
 void BM_RoadmapBuildSynthetic4000(benchmark::State& state) {
   const auto algorithm = static_cast<PlannerAlgorithm>(state.range(0));
   const auto clearance = synthetic_clearance();
@@ -132,12 +142,31 @@ BENCHMARK(BM_RoadmapBuildSynthetic4000)
     ->ArgName("algorithm")
     ->Unit(benchmark::kMillisecond);
 
-/// CPU time of the calling thread [us] (immune to preemption by other processes).
-double thread_cpu_us() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+/// Builds PRM, PRM* and LazyPRM in turn, 7 rounds: CPU min and median [ms] of each, compared at
+/// the same moment (robust to a load that drifts between benchmark rows).
+void BM_RoadmapBuildInterleaved(benchmark::State& state) {
+  const auto clearance = synthetic_clearance();
+  const PlannerAlgorithm algorithms[3] = {PlannerAlgorithm::PRM, PlannerAlgorithm::PRMstar,
+                                          PlannerAlgorithm::LazyPRM};
+  std::vector<double> cpu_ms[3];
+  for (auto _ : state) {
+    for (int round = 0; round < 7; ++round) {
+      for (int i = 0; i < 3; ++i) {
+        const double c0 = thread_cpu_us();
+        const RoadmapPlanner planner(clearance, segway_config(algorithms[i]));
+        cpu_ms[i].push_back(1e-3 * (thread_cpu_us() - c0));
+        benchmark::DoNotOptimize(planner.build_report().edges);
+      }
+    }
+  }
+  const char* names[3] = {"prm", "prmstar", "lazy"};
+  for (int i = 0; i < 3; ++i) {
+    std::sort(cpu_ms[i].begin(), cpu_ms[i].end());
+    state.counters[std::string(names[i]) + "_cpu_min_ms"] = cpu_ms[i].front();
+    state.counters[std::string(names[i]) + "_cpu_median_ms"] = cpu_ms[i][cpu_ms[i].size() / 2];
+  }
 }
+BENCHMARK(BM_RoadmapBuildInterleaved)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 /// 1000 seeded random pairs of valid points.
 std::vector<std::pair<Pose2, Pose2>> random_pairs(const RoadmapPlanner& planner,
@@ -215,6 +244,40 @@ BENCHMARK(BM_RoadmapQuerySynthetic4000Warm)
     ->ArgName("algorithm")
     ->Iterations(1000)
     ->Unit(benchmark::kMicrosecond);
+
+/// PRM, PRM* and a fresh LazyPRM answer each of the 1000 pairs in turn, then LazyPRM answers them
+/// all again: their CPU medians / p99 [us] are compared at the same moment, robust to a load that
+/// drifts between benchmark rows. lazy_cold = LazyPRM's first pass, lazy_warm = its second.
+void BM_RoadmapQueryInterleaved(benchmark::State& state) {
+  const auto clearance = synthetic_clearance();
+  const RoadmapPlanner prm(clearance, segway_config(PlannerAlgorithm::PRM));
+  const RoadmapPlanner star(clearance, segway_config(PlannerAlgorithm::PRMstar));
+  const RoadmapPlanner lazy(clearance, segway_config(PlannerAlgorithm::LazyPRM));
+  const auto pairs = random_pairs(lazy, clearance->frame(), 7);
+  std::vector<double> cpu[4];  // PRM, PRM*, LazyPRM cold, LazyPRM warm
+  std::size_t exact = 0;
+  auto time_one = [&](const RoadmapPlanner& planner, const std::pair<Pose2, Pose2>& q, int slot) {
+    const double c0 = thread_cpu_us();
+    exact += planner.plan(q.first, q.second).status == PlanStatus::Exact;
+    cpu[slot].push_back(thread_cpu_us() - c0);
+  };
+  for (auto _ : state) {
+    for (const auto& q : pairs) {
+      time_one(prm, q, 0);
+      time_one(star, q, 1);
+      time_one(lazy, q, 2);
+    }
+    for (const auto& q : pairs) time_one(lazy, q, 3);
+  }
+  const char* names[4] = {"prm", "prmstar", "lazy_cold", "lazy_warm"};
+  for (int i = 0; i < 4; ++i) {
+    std::sort(cpu[i].begin(), cpu[i].end());
+    state.counters[std::string(names[i]) + "_cpu_median_us"] = cpu[i][cpu[i].size() / 2];
+    state.counters[std::string(names[i]) + "_cpu_p99_us"] = cpu[i][cpu[i].size() * 99 / 100];
+  }
+  state.counters["exact_pct"] = 100.0 * static_cast<double>(exact) / (4.0 * pairs.size());
+}
+BENCHMARK(BM_RoadmapQueryInterleaved)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 void BM_RoadmapQueryDepot(benchmark::State& state) {
   const OccupancyMap map =
