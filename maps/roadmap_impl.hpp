@@ -43,15 +43,19 @@ struct RoadmapPlanner::Impl {
   std::shared_ptr<const ClearanceMap> clearance;
   std::unique_ptr<FreeSpace> space;
 
-  // The roadmap in compressed adjacency form: the neighbours of v are
-  // targets[offsets[v] .. offsets[v+1]), with lengths [m] and undirected edge ids alongside.
+  // The roadmap: edge e joins edge_ends[e] (a < b) and its validity is edge_state[e]. The search
+  // reads it in compressed adjacency form: the neighbours of v are
+  // targets[offsets[v] .. offsets[v+1]), with lengths [m] and undirected edge ids alongside. That
+  // form leaves out the edges already known invalid when the build ends (LazyPRM: most of the
+  // edges its build checked): the search would only skip them, one cache miss each.
   std::vector<Point2> vertices;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edge_ends;
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> targets;
   std::vector<float> lengths;
   std::vector<std::uint32_t> edge_ids;
   std::unique_ptr<std::atomic<std::uint8_t>[]> edge_state;
-  std::size_t edge_count{0};
+  std::size_t edge_count{0};  ///< edge_ends.size()
   MilestoneIndex index;
   /// (cell index, milestone) sorted: where a grid search from a start or goal that sees no
   /// milestone may stop.

@@ -235,16 +235,20 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
     edge_count = edge_list.size();
     const std::size_t nv = vertices.size();
     offsets.assign(nv + 1, 0);
-    for (const auto& [a, b] : edge_list) {
-      ++offsets[a + 1];
-      ++offsets[b + 1];
+    std::size_t searched = 0;  // edges in the adjacency: all but those known invalid
+    for (std::size_t e = 0; e < edge_count; ++e) {
+      if (known[e] == kEdgeInvalid) continue;
+      ++offsets[edge_list[e].first + 1];
+      ++offsets[edge_list[e].second + 1];
+      ++searched;
     }
     for (std::size_t v = 0; v < nv; ++v) offsets[v + 1] += offsets[v];
-    targets.resize(2 * edge_count);
-    lengths.resize(2 * edge_count);
-    edge_ids.resize(2 * edge_count);
+    targets.resize(2 * searched);
+    lengths.resize(2 * searched);
+    edge_ids.resize(2 * searched);
     std::vector<std::uint32_t> fill(offsets.begin(), offsets.end() - 1);
     for (std::uint32_t e = 0; e < edge_count; ++e) {
+      if (known[e] == kEdgeInvalid) continue;
       const auto [a, b] = edge_list[e];
       const auto len = static_cast<float>(
           std::hypot(vertices[a].x - vertices[b].x, vertices[a].y - vertices[b].y));
@@ -262,6 +266,7 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
       }
     }
     std::sort(milestone_cells.begin(), milestone_cells.end());
+    edge_ends = std::move(edge_list);
     edge_state = std::make_unique<std::atomic<std::uint8_t>[]>(edge_count);
     for (std::size_t e = 0; e < edge_count; ++e) {
       edge_state[e].store(known[e], std::memory_order_relaxed);
@@ -342,22 +347,19 @@ std::vector<Point2> RoadmapPlanner::milestones() const { return impl_->vertices;
 std::vector<RoadmapEdge> RoadmapPlanner::edges() const {
   const Impl& m = *impl_;
   std::vector<RoadmapEdge> out(m.edge_count);
-  for (std::uint32_t v = 0; v + 1 < m.offsets.size(); ++v) {
-    for (std::uint32_t j = m.offsets[v]; j < m.offsets[v + 1]; ++j) {
-      if (v > m.targets[j]) continue;  // each undirected edge once, from its smaller end
-      RoadmapEdge& e = out[m.edge_ids[j]];
-      e.a = m.vertices[v];
-      e.b = m.vertices[m.targets[j]];
-      switch (m.edge_state[m.edge_ids[j]].load(std::memory_order_relaxed)) {
-        case kEdgeValid:
-          e.validity = EdgeValidity::Valid;
-          break;
-        case kEdgeInvalid:
-          e.validity = EdgeValidity::Invalid;
-          break;
-        default:
-          e.validity = EdgeValidity::Unchecked;
-      }
+  for (std::size_t i = 0; i < m.edge_count; ++i) {
+    RoadmapEdge& e = out[i];
+    e.a = m.vertices[m.edge_ends[i].first];
+    e.b = m.vertices[m.edge_ends[i].second];
+    switch (m.edge_state[i].load(std::memory_order_relaxed)) {
+      case kEdgeValid:
+        e.validity = EdgeValidity::Valid;
+        break;
+      case kEdgeInvalid:
+        e.validity = EdgeValidity::Invalid;
+        break;
+      default:
+        e.validity = EdgeValidity::Unchecked;
     }
   }
   return out;
