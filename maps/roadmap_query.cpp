@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
-#include <queue>
 #include <string>
 
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -75,6 +74,51 @@ std::uint_fast32_t query_seed(unsigned seed, Point2 s, Point2 g) {
   return static_cast<std::uint_fast32_t>(h & 0xffffffffu);
 }
 
+/// Min-heap with four children per node: the same pop order as std::priority_queue for a total
+/// order (routes unchanged), with half the depth, so fewer cache lines touched per pop (A* pops
+/// thousands of entries per query on a 200 m map).
+template <class T>
+class QuaternaryHeap {
+ public:
+  explicit QuaternaryHeap(std::size_t capacity) { a_.reserve(capacity); }
+  bool empty() const { return a_.empty(); }
+  const T& top() const { return a_.front(); }
+  void push(const T& x) {
+    std::size_t i = a_.size();
+    a_.push_back(x);
+    while (i > 0) {
+      const std::size_t parent = (i - 1) / 4;
+      if (!(a_[parent] > x)) break;
+      a_[i] = a_[parent];
+      i = parent;
+    }
+    a_[i] = x;
+  }
+  void pop() {
+    const T x = a_.back();
+    a_.pop_back();
+    const std::size_t n = a_.size();
+    if (n == 0) return;
+    std::size_t i = 0;
+    for (;;) {
+      const std::size_t first = 4 * i + 1;
+      if (first >= n) break;
+      std::size_t best = first;
+      const std::size_t end = std::min(first + 4, n);
+      for (std::size_t c = first + 1; c < end; ++c) {
+        if (a_[best] > a_[c]) best = c;
+      }
+      if (!(x > a_[best])) break;
+      a_[i] = a_[best];
+      i = best;
+    }
+    a_[i] = x;
+  }
+
+ private:
+  std::vector<T> a_;
+};
+
 }  // namespace
 
 // A* over the roadmap from the virtual start node S to the virtual goal node G. Edges whose
@@ -108,7 +152,7 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
       return edge > o.edge;
     }
   };
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+  QuaternaryHeap<Entry> open(4 * std::size_t{n} + 64);
   auto push = [&](std::uint32_t from, std::uint32_t to, double len, std::uint32_t edge) {
     const double c = cost[from] + len;
     // Strictly cheaper only: an equal-cost entry must stay to compete in the total order.
