@@ -133,6 +133,7 @@ void BM_RoadmapBuildSynthetic4000(benchmark::State& state) {
   state.counters["repair_edges"] = static_cast<double>(report.repair_edges);
   state.counters["split_regions"] = static_cast<double>(report.split_regions);
   state.counters["checked_at_build"] = static_cast<double>(report.build_checked_edges);
+  state.counters["sampled_invalid_at_build"] = static_cast<double>(report.build_sampled_invalid);
   state.counters["unchecked_edges"] = static_cast<double>(report.unchecked_edges);
 }
 BENCHMARK(BM_RoadmapBuildSynthetic4000)

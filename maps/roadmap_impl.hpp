@@ -87,6 +87,15 @@ inline bool valid_edge(const FreeSpace& space, Point2 a, Point2 b) {
   return space.valid_point(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)) && space.valid_segment(a, b);
 }
 
+/// False if the cell under the midpoint or a quarter point of a..b is not valid: then neither is
+/// the segment (a necessary condition of valid_edge(), three cell reads).
+inline bool edge_samples_valid(const FreeSpace& space, Point2 a, Point2 b) {
+  for (const double f : {0.5, 0.25, 0.75}) {
+    if (!space.valid_point(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y))) return false;
+  }
+  return true;
+}
+
 /// What check_roadmap_pieces() learnt about LazyPRM's unchecked edges.
 struct PieceCheck {
   std::vector<std::uint8_t> state;  ///< EdgeState of each input edge

@@ -202,7 +202,20 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
                        forest.end());
     }
     known.resize(edge_list.size(), kEdgeValid);  // the repair's edges (all of PRM's) are checked
-    if (vertices.size() != n) {                  // grid links added milestones
+    // LazyPRM: a look at three cells of each unchecked edge (a few ms for the whole roadmap) finds
+    // about half of the invalid ones, which then leave the search adjacency instead of costing
+    // queries a skip each or a full check. Same answers: each of these cells is on the segment.
+    if (lazy) {
+      for (std::size_t e = 0; e < edge_list.size(); ++e) {
+        if (known[e] != kEdgeUnchecked) continue;
+        if (!edge_samples_valid(*space, vertices[edge_list[e].first],
+                                vertices[edge_list[e].second])) {
+          known[e] = kEdgeInvalid;
+          ++report.build_sampled_invalid;
+        }
+      }
+    }
+    if (vertices.size() != n) {  // grid links added milestones
       index.build(vertices, std::max(2.0 * std::sqrt(area / static_cast<double>(n)),
                                      clearance->frame().resolution));
     }
@@ -302,6 +315,7 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
           << " of them along grid routes) in " << report.build_time_s << " s";
         if (config.algorithm == PlannerAlgorithm::LazyPRM) {
           m << "; " << report.build_checked_edges << " edges checked to find its pieces, "
+            << report.build_sampled_invalid << " found invalid at a glance, "
             << report.unchecked_edges << " left for queries to check";
         }
         if (report.split_regions > 0) {
