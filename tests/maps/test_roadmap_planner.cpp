@@ -518,6 +518,60 @@ TEST(RoadmapPlanner, SameSeedSameRoutesInAnyQueryOrder) {
   }
 }
 
+// LazyPRM's valid edges are PRM's (same samples, same k-nearest candidates; PRM keeps the valid
+// ones), and its search ignores an edge known invalid whether it learnt that at build (such edges
+// are left out of its search adjacency: those its build checked or found invalid at a glance) or
+// in a query. So with the same seed its routes must be PRM's, bit for bit, cold and warm: an
+// oracle for dropping edges from the search, built by a planner that checks every edge.
+TEST(RoadmapPlanner, LazyPrmGivesPrmsRoutesWhateverItKnowsOfItsEdges) {
+  const OccupancyMap map =
+      OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
+                         "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml");
+  const RoadmapPlanner prm(map, test_config(PlannerAlgorithm::PRM));
+  const RoadmapPlanner lazy(map, test_config(PlannerAlgorithm::LazyPRM));
+  const BuildReport& report = lazy.build_report();
+  SCOPED_TRACE(report.message);
+  // The build did drop edges from the search: some found invalid at a glance, and every edge it
+  // reports invalid is invalid by the exact segment check.
+  EXPECT_GT(report.build_sampled_invalid, 100u);
+  std::size_t invalid = 0, unchecked = 0;
+  for (const RoadmapEdge& e : lazy.edges()) {
+    if (e.validity == EdgeValidity::Invalid) {
+      ++invalid;
+      ASSERT_FALSE(lazy.is_valid_segment(e.a, e.b));
+    }
+    unchecked += e.validity == EdgeValidity::Unchecked;
+  }
+  EXPECT_GE(invalid, report.build_sampled_invalid);
+  EXPECT_EQ(unchecked, report.unchecked_edges);
+  EXPECT_EQ(lazy.edges().size(), report.edges);  // dropped from the search, not from the roadmap
+  EXPECT_GT(report.edges, prm.build_report().edges);
+
+  const Oracle oracle(map, test_config().required_clearance());
+  const unsigned seed = 41;
+  std::mt19937 rng(seed);
+  int through_roadmap = 0;
+  for (int pass = 0; pass < 2; ++pass) {  // cold, then warm (the same pairs again)
+    rng.seed(seed);
+    for (int k = 0; k < 40; ++k) {
+      const Point2 s = oracle.random_free(rng), g = oracle.random_free(rng);
+      SCOPED_TRACE("seed " + std::to_string(seed) + " pass " + std::to_string(pass) + " pair " +
+                   std::to_string(k));
+      const PlanResult a = prm.plan({s.x, s.y, 0.0}, {g.x, g.y, 0.3});
+      const PlanResult b = lazy.plan({s.x, s.y, 0.0}, {g.x, g.y, 0.3});
+      ASSERT_EQ(a.status, b.status) << b.message;
+      ASSERT_EQ(a.waypoints.size(), b.waypoints.size());
+      for (std::size_t i = 0; i < a.waypoints.size(); ++i) {
+        EXPECT_EQ(a.waypoints[i].x, b.waypoints[i].x);
+        EXPECT_EQ(a.waypoints[i].y, b.waypoints[i].y);
+        EXPECT_EQ(a.waypoints[i].yaw, b.waypoints[i].yaw);
+      }
+      through_roadmap += pass == 0 && a.waypoints.size() > 2 && !a.used_grid_fallback;
+    }
+  }
+  EXPECT_GE(through_roadmap, 15);
+}
+
 /// What the edges' learnt states say, against the oracle: a valid edge must be free by it; an
 /// invalid one must be invalid by the planner's own segment check (the cache stores that check's
 /// answer) and is counted as `confirmed` if the oracle, sampling every res/64, also finds it
