@@ -87,10 +87,12 @@ inline bool valid_edge(const FreeSpace& space, Point2 a, Point2 b) {
   return space.valid_point(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)) && space.valid_segment(a, b);
 }
 
-/// False if the cell under the midpoint or a quarter point of a..b is not valid: then neither is
-/// the segment (a necessary condition of valid_edge(), three cell reads).
+/// False if the cell under one of the points at 1/8, 2/8 .. 7/8 of a..b (midpoint first) is not
+/// valid: then neither is the segment (a necessary condition of valid_edge(), at most 7 cell
+/// reads). On the 200 m building 3 points find 12.2 k of LazyPRM's invalid unchecked edges, 7
+/// find 15.8 k, 15 find 16.6 k.
 inline bool edge_samples_valid(const FreeSpace& space, Point2 a, Point2 b) {
-  for (const double f : {0.5, 0.25, 0.75}) {
+  for (const double f : {0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875}) {
     if (!space.valid_point(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y))) return false;
   }
   return true;

@@ -202,9 +202,9 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
                        forest.end());
     }
     known.resize(edge_list.size(), kEdgeValid);  // the repair's edges (all of PRM's) are checked
-    // LazyPRM: a look at three cells of each unchecked edge (a few ms for the whole roadmap) finds
-    // about half of the invalid ones, which then leave the search adjacency instead of costing
-    // queries a skip each or a full check. Same answers: each of these cells is on the segment.
+    // LazyPRM: a look at seven cells of each unchecked edge (a few ms for the whole roadmap) finds
+    // most of the invalid ones, which then leave the search adjacency instead of costing queries
+    // a skip each or a full check. Same answers: each of these cells is on the segment.
     if (lazy) {
       for (std::size_t e = 0; e < edge_list.size(); ++e) {
         if (known[e] != kEdgeUnchecked) continue;

@@ -91,8 +91,8 @@ struct BuildReport {
   std::size_t split_regions{0};  ///< free regions whose milestones are still in several pieces
   /// LazyPRM: edges segment-checked while building (to find the valid pieces the repair joins).
   std::size_t build_checked_edges{0};
-  /// LazyPRM: unchecked edges found invalid at build by a look at their midpoint and quarter-point
-  /// cells (dropped from the search, like the invalid ones among build_checked_edges).
+  /// LazyPRM: unchecked edges found invalid at build by a look at 7 cells along them (dropped
+  /// from the search, like the invalid ones among build_checked_edges).
   std::size_t build_sampled_invalid{0};
   /// LazyPRM: edges left for queries to check on first use (0 for PRM and PRM*).
   std::size_t unchecked_edges{0};

@@ -311,7 +311,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
   }
 
   std::vector<Point2> route;
-  if (space->valid_segment(s, g)) {
+  if (valid_edge(*space, s, g)) {
     route = {s, g};
   } else {
     // Link start and goal to nearby milestones they can see.
@@ -321,7 +321,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       Links links;
       for (const auto& [d, v] : near) {
         if (links.size() >= kLinksKept) break;
-        if (space->valid_segment(p, vertices[v])) links.emplace_back(v, d);
+        if (valid_edge(*space, p, vertices[v])) links.emplace_back(v, d);
       }
       return links;
     };
