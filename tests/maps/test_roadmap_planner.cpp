@@ -706,7 +706,10 @@ TEST(RoadmapPlanner, LazyPrmJoinsRoomsWhoseUncheckedEdgesCrossTheWall) {
     EXPECT_THAT(none.message, HasSubstr("not connected"));
   }
   EXPECT_GT(through_wall, 200);  // 20 roadmaps
-  EXPECT_GT(unchecked_through_wall, 100);
+  // The build's 7-cell look marks most through-wall edges invalid; those crossing the wall near
+  // an end stay unchecked, for the queries to check (23 on these 20 roadmaps).
+  EXPECT_GT(unchecked_through_wall, 10);
+  EXPECT_LT(unchecked_through_wall, through_wall / 4);
 }
 
 }  // namespace
