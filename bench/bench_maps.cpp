@@ -1,6 +1,10 @@
 // Maps benchmarks: map load + clearance field (largest shared map, synthetic 4000 x 4000),
 // roadmap build (5000 milestones) and query latency (median / p99), one 1081-beam scan.
 //   build/bench/bench_maps --benchmark_min_time=1
+// Roadmap rows: --benchmark_filter='Roadmap' (algorithm:0/1/2 = PRM / PRM* / LazyPRM; the
+// LazyPRM query row is its cold case, the ...Warm row the same pairs after 1000 other queries;
+// the ...Interleaved rows compare PRM, PRM* and LazyPRM build by build and query by query, at the
+// same moment; their Time column is the whole run, read the counters).
 // The synthetic map: 200 m x 200 m at 0.05 m, 20 m halls with 0.1 m walls, a 2 m door in
 // every wall and 1500 random shelves (a quarter drawn unknown); deterministic.
 
@@ -12,6 +16,7 @@
 #include <filesystem>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "maps/clearance_map.hpp"
@@ -108,6 +113,13 @@ void BM_ClearanceSynthetic4000(benchmark::State& state) {
 }
 BENCHMARK(BM_ClearanceSynthetic4000)->Unit(benchmark::kMillisecond);
 
+/// CPU time of the calling thread [us] (immune to preemption by other processes).
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+
 void BM_RoadmapBuildSynthetic4000(benchmark::State& state) {
   const auto algorithm = static_cast<PlannerAlgorithm>(state.range(0));
   const auto clearance = synthetic_clearance();
@@ -120,6 +132,9 @@ void BM_RoadmapBuildSynthetic4000(benchmark::State& state) {
   state.counters["edges"] = static_cast<double>(report.edges);
   state.counters["repair_edges"] = static_cast<double>(report.repair_edges);
   state.counters["split_regions"] = static_cast<double>(report.split_regions);
+  state.counters["checked_at_build"] = static_cast<double>(report.build_checked_edges);
+  state.counters["sampled_invalid_at_build"] = static_cast<double>(report.build_sampled_invalid);
+  state.counters["unchecked_edges"] = static_cast<double>(report.unchecked_edges);
 }
 BENCHMARK(BM_RoadmapBuildSynthetic4000)
     ->Arg(static_cast<int>(PlannerAlgorithm::PRM))
@@ -128,16 +143,36 @@ BENCHMARK(BM_RoadmapBuildSynthetic4000)
     ->ArgName("algorithm")
     ->Unit(benchmark::kMillisecond);
 
-/// CPU time of the calling thread [us] (immune to preemption by other processes).
-double thread_cpu_us() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+/// Builds PRM, PRM* and LazyPRM in turn, 7 rounds: CPU min and median [ms] of each, compared at
+/// the same moment (robust to a load that drifts between benchmark rows).
+void BM_RoadmapBuildInterleaved(benchmark::State& state) {
+  const auto clearance = synthetic_clearance();
+  const PlannerAlgorithm algorithms[3] = {PlannerAlgorithm::PRM, PlannerAlgorithm::PRMstar,
+                                          PlannerAlgorithm::LazyPRM};
+  std::vector<double> cpu_ms[3];
+  for (auto _ : state) {
+    for (int round = 0; round < 7; ++round) {
+      for (int i = 0; i < 3; ++i) {
+        const double c0 = thread_cpu_us();
+        const RoadmapPlanner planner(clearance, segway_config(algorithms[i]));
+        cpu_ms[i].push_back(1e-3 * (thread_cpu_us() - c0));
+        benchmark::DoNotOptimize(planner.build_report().edges);
+      }
+    }
+  }
+  const char* names[3] = {"prm", "prmstar", "lazy"};
+  for (int i = 0; i < 3; ++i) {
+    std::sort(cpu_ms[i].begin(), cpu_ms[i].end());
+    state.counters[std::string(names[i]) + "_cpu_min_ms"] = cpu_ms[i].front();
+    state.counters[std::string(names[i]) + "_cpu_median_ms"] = cpu_ms[i][cpu_ms[i].size() / 2];
+  }
 }
+BENCHMARK(BM_RoadmapBuildInterleaved)->Iterations(1)->Unit(benchmark::kMillisecond);
 
-/// Query latency over 1000 seeded random valid pairs: median and p99 as counters [us].
-void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const GridFrame& frame) {
-  std::mt19937 rng(7);
+/// 1000 seeded random pairs of valid points.
+std::vector<std::pair<Pose2, Pose2>> random_pairs(const RoadmapPlanner& planner,
+                                                  const GridFrame& frame, unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> gx(0, frame.width), gy(0, frame.height);
   std::vector<std::pair<Pose2, Pose2>> pairs;
   while (pairs.size() < 1000) {
@@ -147,6 +182,12 @@ void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const
       pairs.push_back({{a.x, a.y, 0.0}, {b.x, b.y, 0.0}});
     }
   }
+  return pairs;
+}
+
+/// Query latency over 1000 seeded random valid pairs: median and p99 as counters [us].
+void query_latency(benchmark::State& state, const RoadmapPlanner& planner, const GridFrame& frame) {
+  const auto pairs = random_pairs(planner, frame, 7);
   std::vector<double> us, cpu_us;
   std::size_t k = 0, fallbacks = 0, exact = 0, unreachable = 0;
   for (auto _ : state) {
@@ -188,6 +229,56 @@ BENCHMARK(BM_RoadmapQuerySynthetic4000)
     ->ArgName("algorithm")
     ->Iterations(1000)
     ->Unit(benchmark::kMicrosecond);
+
+/// LazyPRM after 1000 other random queries (seed 8, untimed) have checked the edges they used:
+/// the same 1000 timed pairs as BM_RoadmapQuerySynthetic4000, whose LazyPRM row is the cold case.
+void BM_RoadmapQuerySynthetic4000Warm(benchmark::State& state) {
+  const auto algorithm = static_cast<PlannerAlgorithm>(state.range(0));
+  const RoadmapPlanner planner(synthetic_clearance(), segway_config(algorithm));
+  for (const auto& [s, g] : random_pairs(planner, synthetic_clearance()->frame(), 8)) {
+    benchmark::DoNotOptimize(planner.plan(s, g));
+  }
+  query_latency(state, planner, synthetic_clearance()->frame());
+}
+BENCHMARK(BM_RoadmapQuerySynthetic4000Warm)
+    ->Arg(static_cast<int>(PlannerAlgorithm::LazyPRM))
+    ->ArgName("algorithm")
+    ->Iterations(1000)
+    ->Unit(benchmark::kMicrosecond);
+
+/// PRM, PRM* and a fresh LazyPRM answer each of the 1000 pairs in turn, then LazyPRM answers them
+/// all again: their CPU medians / p99 [us] are compared at the same moment, robust to a load that
+/// drifts between benchmark rows. lazy_cold = LazyPRM's first pass, lazy_warm = its second.
+void BM_RoadmapQueryInterleaved(benchmark::State& state) {
+  const auto clearance = synthetic_clearance();
+  const RoadmapPlanner prm(clearance, segway_config(PlannerAlgorithm::PRM));
+  const RoadmapPlanner star(clearance, segway_config(PlannerAlgorithm::PRMstar));
+  const RoadmapPlanner lazy(clearance, segway_config(PlannerAlgorithm::LazyPRM));
+  const auto pairs = random_pairs(lazy, clearance->frame(), 7);
+  std::vector<double> cpu[4];  // PRM, PRM*, LazyPRM cold, LazyPRM warm
+  std::size_t exact = 0;
+  auto time_one = [&](const RoadmapPlanner& planner, const std::pair<Pose2, Pose2>& q, int slot) {
+    const double c0 = thread_cpu_us();
+    exact += planner.plan(q.first, q.second).status == PlanStatus::Exact;
+    cpu[slot].push_back(thread_cpu_us() - c0);
+  };
+  for (auto _ : state) {
+    for (const auto& q : pairs) {
+      time_one(prm, q, 0);
+      time_one(star, q, 1);
+      time_one(lazy, q, 2);
+    }
+    for (const auto& q : pairs) time_one(lazy, q, 3);
+  }
+  const char* names[4] = {"prm", "prmstar", "lazy_cold", "lazy_warm"};
+  for (int i = 0; i < 4; ++i) {
+    std::sort(cpu[i].begin(), cpu[i].end());
+    state.counters[std::string(names[i]) + "_cpu_median_us"] = cpu[i][cpu[i].size() / 2];
+    state.counters[std::string(names[i]) + "_cpu_p99_us"] = cpu[i][cpu[i].size() * 99 / 100];
+  }
+  state.counters["exact_pct"] = 100.0 * static_cast<double>(exact) / (4.0 * pairs.size());
+}
+BENCHMARK(BM_RoadmapQueryInterleaved)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 void BM_RoadmapQueryDepot(benchmark::State& state) {
   const OccupancyMap map =

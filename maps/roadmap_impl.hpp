@@ -43,15 +43,19 @@ struct RoadmapPlanner::Impl {
   std::shared_ptr<const ClearanceMap> clearance;
   std::unique_ptr<FreeSpace> space;
 
-  // The roadmap in compressed adjacency form: the neighbours of v are
-  // targets[offsets[v] .. offsets[v+1]), with lengths [m] and undirected edge ids alongside.
+  // The roadmap: edge e joins edge_ends[e] (a < b) and its validity is edge_state[e]. The search
+  // reads it in compressed adjacency form: the neighbours of v are
+  // targets[offsets[v] .. offsets[v+1]), with lengths [m] and undirected edge ids alongside. That
+  // form leaves out the edges already known invalid when the build ends (LazyPRM: most of the
+  // edges its build checked): the search would only skip them, one cache miss each.
   std::vector<Point2> vertices;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edge_ends;
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> targets;
   std::vector<float> lengths;
   std::vector<std::uint32_t> edge_ids;
   std::unique_ptr<std::atomic<std::uint8_t>[]> edge_state;
-  std::size_t edge_count{0};
+  std::size_t edge_count{0};  ///< edge_ends.size()
   MilestoneIndex index;
   /// (cell index, milestone) sorted: where a grid search from a start or goal that sees no
   /// milestone may stop.
@@ -76,6 +80,41 @@ struct RoadmapPlanner::Impl {
                               std::vector<Point2>* route) const;
 };
 
+/// FreeSpace::valid_segment() with a one-cell look at the midpoint first: most invalid roadmap
+/// edges cross a wall or shelf whose blocked band covers their middle, and the midpoint's cell
+/// is one the segment touches, so the answer is the same, often far sooner.
+inline bool valid_edge(const FreeSpace& space, Point2 a, Point2 b) {
+  return space.valid_point(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)) && space.valid_segment(a, b);
+}
+
+/// False if the cell under one of the points at 1/8, 2/8 .. 7/8 of a..b (midpoint first) is not
+/// valid: then neither is the segment (a necessary condition of valid_edge(), at most 7 cell
+/// reads). On the 200 m building 3 points find 12.2 k of LazyPRM's invalid unchecked edges, 7
+/// find 15.8 k, 15 find 16.6 k.
+inline bool edge_samples_valid(const FreeSpace& space, Point2 a, Point2 b) {
+  for (const double f : {0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875}) {
+    if (!space.valid_point(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y))) return false;
+  }
+  return true;
+}
+
+/// What check_roadmap_pieces() learnt about LazyPRM's unchecked edges.
+struct PieceCheck {
+  std::vector<std::uint8_t> state;  ///< EdgeState of each input edge
+  /// A spanning forest of the valid subgraph: its pieces are the valid subgraph's pieces.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> forest;
+  std::size_t checked{0};       ///< segment checks done
+  std::size_t cross_region{0};  ///< edges found invalid without a check (ends in two regions)
+};
+
+/// The pieces of the valid subgraph of an unchecked roadmap with as few segment checks as
+/// possible, so that connect_roadmap_pieces() can join them: edges shortest first over a
+/// union-find; an edge whose ends are already in one piece stays unchecked (it cannot change
+/// the pieces), one whose ends lie in different free regions is invalid without a check (a valid
+/// segment's cells are 4-connected), the others are checked. Deterministic.
+PieceCheck check_roadmap_pieces(const FreeSpace& space, const std::vector<Point2>& vertices,
+                                const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges);
+
 /// What connect_roadmap_pieces() did.
 struct RepairResult {
   std::size_t edges_added{0};
@@ -85,8 +124,9 @@ struct RepairResult {
 
 /// Joins pieces of the roadmap (`edges`, pairs a < b) that lie in one free region: straight
 /// valid edges to nearby milestones, then bounded grid searches whose shortened routes are
-/// appended to `vertices` (edges appended to `edges`; nothing if !add_edges, e.g. LazyPRM whose
-/// edges are not checked yet). `index` covers the original vertices. Deterministic.
+/// appended to `vertices` (edges appended to `edges`, which must all be valid: for LazyPRM, the
+/// forest of check_roadmap_pieces(); nothing if !add_edges). `index` covers the original
+/// vertices. Deterministic.
 RepairResult connect_roadmap_pieces(const FreeSpace& space, std::vector<Point2>* vertices,
                                     const MilestoneIndex& index, bool add_edges,
                                     std::vector<std::pair<std::uint32_t, std::uint32_t>>* edges);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
@@ -182,8 +183,38 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
                         clearance->frame().resolution;
     index.build(vertices, std::max(2.0 * std::sqrt(area / std::max<std::size_t>(n, 1)),
                                    clearance->frame().resolution));
-    const RepairResult repair = connect_roadmap_pieces(*space, &vertices, index,
-                                                       !lazy && !stop.stop_requested(), &edge_list);
+    // LazyPRM: the valid pieces of its unchecked roadmap (a fraction of the edges checked), so
+    // that the repair joins them as it does PRM's; the other edges stay for queries to check.
+    std::vector<std::uint8_t> known(edge_list.size(), lazy ? kEdgeUnchecked : kEdgeValid);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> forest;
+    if (lazy && !stop.stop_requested()) {
+      PieceCheck pieces = check_roadmap_pieces(*space, vertices, edge_list);
+      known = std::move(pieces.state);
+      forest = std::move(pieces.forest);
+      report.build_checked_edges = pieces.checked;
+    }
+    std::vector<std::pair<std::uint32_t, std::uint32_t>>& valid_edges = lazy ? forest : edge_list;
+    const std::size_t before_repair = valid_edges.size();
+    const RepairResult repair =
+        connect_roadmap_pieces(*space, &vertices, index, !stop.stop_requested(), &valid_edges);
+    if (lazy) {
+      edge_list.insert(edge_list.end(), forest.begin() + static_cast<std::ptrdiff_t>(before_repair),
+                       forest.end());
+    }
+    known.resize(edge_list.size(), kEdgeValid);  // the repair's edges (all of PRM's) are checked
+    // LazyPRM: a look at seven cells of each unchecked edge (a few ms for the whole roadmap) finds
+    // most of the invalid ones, which then leave the search adjacency instead of costing queries
+    // a skip each or a full check. Same answers: each of these cells is on the segment.
+    if (lazy) {
+      for (std::size_t e = 0; e < edge_list.size(); ++e) {
+        if (known[e] != kEdgeUnchecked) continue;
+        if (!edge_samples_valid(*space, vertices[edge_list[e].first],
+                                vertices[edge_list[e].second])) {
+          known[e] = kEdgeInvalid;
+          ++report.build_sampled_invalid;
+        }
+      }
+    }
     if (vertices.size() != n) {  // grid links added milestones
       index.build(vertices, std::max(2.0 * std::sqrt(area / static_cast<double>(n)),
                                      clearance->frame().resolution));
@@ -191,21 +222,46 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
     report.repair_edges = repair.edges_added;
     report.split_regions = repair.split_regions;
     report.grid_links = repair.grid_links;
-    std::sort(edge_list.begin(), edge_list.end());
-    edge_list.erase(std::unique(edge_list.begin(), edge_list.end()), edge_list.end());
+    // Sorted and without duplicates, keeping what is known of each edge. (A repair edge joins two
+    // pieces, so it never repeats an OMPL edge: an unchecked one lies within a piece, a checked
+    // one was invalid or made its ends one piece; the merge is only a guard.)
+    if (lazy) {
+      // (a, b, kEdgeInvalid - state) sorted: of a repeated pair, a learnt state comes first.
+      std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint8_t>> records(edge_list.size());
+      for (std::size_t e = 0; e < edge_list.size(); ++e) {
+        records[e] = {edge_list[e].first, edge_list[e].second,
+                      static_cast<std::uint8_t>(kEdgeInvalid - known[e])};
+      }
+      std::sort(records.begin(), records.end());
+      edge_list.clear();
+      known.clear();
+      for (const auto& [a, b, inverted] : records) {
+        if (!edge_list.empty() && edge_list.back() == std::pair{a, b}) continue;
+        edge_list.emplace_back(a, b);
+        known.push_back(static_cast<std::uint8_t>(kEdgeInvalid - inverted));
+      }
+    } else {
+      std::sort(edge_list.begin(), edge_list.end());
+      edge_list.erase(std::unique(edge_list.begin(), edge_list.end()), edge_list.end());
+      known.assign(edge_list.size(), kEdgeValid);
+    }
     edge_count = edge_list.size();
     const std::size_t nv = vertices.size();
     offsets.assign(nv + 1, 0);
-    for (const auto& [a, b] : edge_list) {
-      ++offsets[a + 1];
-      ++offsets[b + 1];
+    std::size_t searched = 0;  // edges in the adjacency: all but those known invalid
+    for (std::size_t e = 0; e < edge_count; ++e) {
+      if (known[e] == kEdgeInvalid) continue;
+      ++offsets[edge_list[e].first + 1];
+      ++offsets[edge_list[e].second + 1];
+      ++searched;
     }
     for (std::size_t v = 0; v < nv; ++v) offsets[v + 1] += offsets[v];
-    targets.resize(2 * edge_count);
-    lengths.resize(2 * edge_count);
-    edge_ids.resize(2 * edge_count);
+    targets.resize(2 * searched);
+    lengths.resize(2 * searched);
+    edge_ids.resize(2 * searched);
     std::vector<std::uint32_t> fill(offsets.begin(), offsets.end() - 1);
     for (std::uint32_t e = 0; e < edge_count; ++e) {
+      if (known[e] == kEdgeInvalid) continue;
       const auto [a, b] = edge_list[e];
       const auto len = static_cast<float>(
           std::hypot(vertices[a].x - vertices[b].x, vertices[a].y - vertices[b].y));
@@ -223,9 +279,11 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
       }
     }
     std::sort(milestone_cells.begin(), milestone_cells.end());
+    edge_ends = std::move(edge_list);
     edge_state = std::make_unique<std::atomic<std::uint8_t>[]>(edge_count);
     for (std::size_t e = 0; e < edge_count; ++e) {
-      edge_state[e].store(lazy ? kEdgeUnchecked : kEdgeValid, std::memory_order_relaxed);
+      edge_state[e].store(known[e], std::memory_order_relaxed);
+      report.unchecked_edges += known[e] == kEdgeUnchecked;
     }
     if (stop.stop_requested()) {
       report.status = PlanStatus::Cancelled;
@@ -255,6 +313,11 @@ void RoadmapPlanner::Impl::build(std::stop_token stop) {
         m << "roadmap built: " << report.milestones << " milestones, " << report.edges << " edges ("
           << report.repair_edges << " joining pieces, " << report.grid_links
           << " of them along grid routes) in " << report.build_time_s << " s";
+        if (config.algorithm == PlannerAlgorithm::LazyPRM) {
+          m << "; " << report.build_checked_edges << " edges checked to find its pieces, "
+            << report.build_sampled_invalid << " found invalid at a glance, "
+            << report.unchecked_edges << " left for queries to check";
+        }
         if (report.split_regions > 0) {
           m << "; " << report.split_regions
             << " free region(s) still in several roadmap pieces (queries between them use the "
@@ -294,5 +357,26 @@ bool RoadmapPlanner::is_valid_segment(Point2 a, Point2 b) const {
   return impl_->space->valid_segment(a, b);
 }
 std::vector<Point2> RoadmapPlanner::milestones() const { return impl_->vertices; }
+
+std::vector<RoadmapEdge> RoadmapPlanner::edges() const {
+  const Impl& m = *impl_;
+  std::vector<RoadmapEdge> out(m.edge_count);
+  for (std::size_t i = 0; i < m.edge_count; ++i) {
+    RoadmapEdge& e = out[i];
+    e.a = m.vertices[m.edge_ends[i].first];
+    e.b = m.vertices[m.edge_ends[i].second];
+    switch (m.edge_state[i].load(std::memory_order_relaxed)) {
+      case kEdgeValid:
+        e.validity = EdgeValidity::Valid;
+        break;
+      case kEdgeInvalid:
+        e.validity = EdgeValidity::Invalid;
+        break;
+      default:
+        e.validity = EdgeValidity::Unchecked;
+    }
+  }
+  return out;
+}
 
 }  // namespace safenav::maps

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
-#include <queue>
 #include <string>
 
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -75,6 +74,51 @@ std::uint_fast32_t query_seed(unsigned seed, Point2 s, Point2 g) {
   return static_cast<std::uint_fast32_t>(h & 0xffffffffu);
 }
 
+/// Min-heap with four children per node: the same pop order as std::priority_queue for a total
+/// order (routes unchanged), with half the depth, so fewer cache lines touched per pop (A* pops
+/// thousands of entries per query on a 200 m map).
+template <class T>
+class QuaternaryHeap {
+ public:
+  explicit QuaternaryHeap(std::size_t capacity) { a_.reserve(capacity); }
+  bool empty() const { return a_.empty(); }
+  const T& top() const { return a_.front(); }
+  void push(const T& x) {
+    std::size_t i = a_.size();
+    a_.push_back(x);
+    while (i > 0) {
+      const std::size_t parent = (i - 1) / 4;
+      if (!(a_[parent] > x)) break;
+      a_[i] = a_[parent];
+      i = parent;
+    }
+    a_[i] = x;
+  }
+  void pop() {
+    const T x = a_.back();
+    a_.pop_back();
+    const std::size_t n = a_.size();
+    if (n == 0) return;
+    std::size_t i = 0;
+    for (;;) {
+      const std::size_t first = 4 * i + 1;
+      if (first >= n) break;
+      std::size_t best = first;
+      const std::size_t end = std::min(first + 4, n);
+      for (std::size_t c = first + 1; c < end; ++c) {
+        if (a_[best] > a_[c]) best = c;
+      }
+      if (!(x > a_[best])) break;
+      a_[i] = a_[best];
+      i = best;
+    }
+    a_[i] = x;
+  }
+
+ private:
+  std::vector<T> a_;
+};
+
 }  // namespace
 
 // A* over the roadmap from the virtual start node S to the virtual goal node G. Edges whose
@@ -92,16 +136,27 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
   for (const auto& [m, d] : goal_links) to_goal[m] = d;
   auto point_of = [&](std::uint32_t v) { return v == S ? s : v == G ? g : vertices[v]; };
 
+  // Repeatable whatever the edge cache holds (LazyPRM: it fills as queries run, from any thread):
+  // entries are totally ordered, so the order in which the valid ones pop depends only on which
+  // edges are valid, not on which are known to be. An unchecked edge pushes an entry that a
+  // known-valid one would have pruned only if a cheaper valid entry for its vertex pops first,
+  // and a known-invalid edge's entry would only have been popped and dropped.
   struct Entry {
     double f;     // cost so far + heuristic [m]
     double cost;  // [m]
     std::uint32_t v, from, edge;
-    bool operator>(const Entry& o) const { return f > o.f; }
+    bool operator>(const Entry& o) const {
+      if (f != o.f) return f > o.f;
+      if (v != o.v) return v > o.v;
+      if (from != o.from) return from > o.from;
+      return edge > o.edge;
+    }
   };
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+  QuaternaryHeap<Entry> open(4 * std::size_t{n} + 64);
   auto push = [&](std::uint32_t from, std::uint32_t to, double len, std::uint32_t edge) {
     const double c = cost[from] + len;
-    if (closed[to] || c >= cost[to]) return;
+    // Strictly cheaper only: an equal-cost entry must stay to compete in the total order.
+    if (closed[to] || c > cost[to]) return;
     // Only a checked edge may lower the best cost: an unchecked one could still prove invalid.
     if (edge == kNone || edge_state[edge].load(std::memory_order_relaxed) == kEdgeValid) {
       cost[to] = c;
@@ -122,7 +177,7 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
     if (e.edge != kNone) {
       std::uint8_t state = edge_state[e.edge].load(std::memory_order_relaxed);
       if (state == kEdgeUnchecked) {
-        state = space->valid_segment(point_of(e.from), point_of(e.v)) ? kEdgeValid : kEdgeInvalid;
+        state = valid_edge(*space, point_of(e.from), point_of(e.v)) ? kEdgeValid : kEdgeInvalid;
         edge_state[e.edge].store(state, std::memory_order_relaxed);
       }
       if (state == kEdgeInvalid) continue;
@@ -256,7 +311,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
   }
 
   std::vector<Point2> route;
-  if (space->valid_segment(s, g)) {
+  if (valid_edge(*space, s, g)) {
     route = {s, g};
   } else {
     // Link start and goal to nearby milestones they can see.
@@ -266,7 +321,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       Links links;
       for (const auto& [d, v] : near) {
         if (links.size() >= kLinksKept) break;
-        if (space->valid_segment(p, vertices[v])) links.emplace_back(v, d);
+        if (valid_edge(*space, p, vertices[v])) links.emplace_back(v, d);
       }
       return links;
     };
