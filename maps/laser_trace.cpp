@@ -19,8 +19,6 @@ namespace safenav::maps::detail {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-/// Smallest distance [cells] that sphere-steps (laser_trace_avx512.cpp uses the same).
-constexpr int kSphereFrom = 3;
 
 struct Ray {
   double ux, uy, inv_ux, inv_uy;
@@ -79,10 +77,7 @@ double step(const TraceField& f, double ox, double oy, Ray& ray) {
       return kInf;
     }
   }
-  if (ray.t > ray.t1) {
-    ray.active = false;
-    return kInf;
-  }
+  if (ray.t > ray.t1) ray.active = false;
   return kInf;
 }
 

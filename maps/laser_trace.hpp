@@ -17,6 +17,10 @@
 
 namespace safenav::maps::detail {
 
+/// Smallest field distance [cells] that sphere-steps (d - sqrt(2) >= 1.59 cells; below, a grid
+/// walk advances about as far per step).
+inline constexpr int kSphereFrom = 3;
+
 /// Where each cell's byte lives in the laser's distance field. The field is tiled, not row-major:
 /// 64 x 64-cell pages (4 KiB, row-major over the map) of 8 x 8 lines of 8 x 8 cells (64 bytes,
 /// one cache line). A ray, and the fan of neighbouring beams around it, then touches the same

@@ -49,8 +49,6 @@ struct Lanes {
 /// Lane sets in flight. The sets are independent, so their gathers (from random poses, often
 /// cache misses) overlap; 4 sets measured fastest (2, 6, 8 and 12 were tried, docs/benchmarks.md).
 constexpr int kSets = 4;
-/// As in laser_trace.cpp.
-constexpr int kSphereFrom = 3;
 
 class Tracer {
  public:
