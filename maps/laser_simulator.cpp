@@ -137,15 +137,8 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
                             beam_sin_.data(),
                             beams};
   const detail::TraceField field{distance_.data(), layout_};
-  // A laser farther than its range from the map sees none of it (people are still drawn).
-  if (!detail::field_in_reach(layout_, o.x, o.y, t_max)) {
-    for (int i = 0; i < beams; ++i) {
-      const auto b = static_cast<std::size_t>(i);
-      cos_a_[b] = cos_yaw * beam_cos_[b] - sin_yaw * beam_sin_[b];
-      sin_a_[b] = sin_yaw * beam_cos_[b] + cos_yaw * beam_sin_[b];
-      hit_[b] = kInf;
-    }
-  } else if (tracer_ == Tracer::Avx512) {
+  // Out of the map's reach (field_in_reach) neither kernel queues a ray; people are still drawn.
+  if (tracer_ == Tracer::Avx512) {
     detail::queue_rays_avx512(layout_, fan, cos_a_.data(), sin_a_.data(), hit_.data(), queue_);
     detail::trace_avx512(field, queue_, hit_.data());
   } else {

@@ -113,11 +113,13 @@ void queue_rays(const FieldLayout& layout, const BeamFan& fan, double* cos_a, do
                 double* hit, RayQueue& queue) {
   queue.ox = fan.ox;
   queue.oy = fan.oy;
+  const bool in_reach = field_in_reach(layout, fan.ox, fan.oy, fan.t_max);
   int queued = 0;
   for (int i = 0; i < fan.count; ++i) {
     cos_a[i] = fan.cos_yaw * fan.beam_cos[i] - fan.sin_yaw * fan.beam_sin[i];
     sin_a[i] = fan.sin_yaw * fan.beam_cos[i] + fan.cos_yaw * fan.beam_sin[i];
     hit[i] = kInf;
+    if (!in_reach) continue;
     // The same direction in the grid frame (rotated by -origin.yaw).
     const double ux = fan.grid_cos * cos_a[i] + fan.grid_sin * sin_a[i];
     const double uy = fan.grid_cos * sin_a[i] - fan.grid_sin * cos_a[i];

@@ -87,8 +87,8 @@ bool clip_ray(const FieldLayout& layout, double ox, double oy, double ux, double
               double* t0, double* t1, double* inv_ux, double* inv_uy);
 
 /// Scalar kernels. queue_rays: each beam's map-frame direction into cos_a[i], sin_a[i], hit[i] =
-/// +infinity, and the beams that meet the field into `queue`. trace: hit[out[k]] [cells] for
-/// every queued ray (+infinity: nothing blocks it up to t1).
+/// +infinity, and the beams that meet the field into `queue` (none if !field_in_reach). trace:
+/// hit[out[k]] [cells] for every queued ray (+infinity: nothing blocks it up to t1).
 void queue_rays(const FieldLayout& layout, const BeamFan& fan, double* cos_a, double* sin_a,
                 double* hit, RayQueue& queue);
 void trace(const TraceField& field, const RayQueue& queue, double* hit);
@@ -97,7 +97,7 @@ double trace_one(const TraceField& field, double ox, double oy, double ux, doubl
 
 /// True if this CPU (and OS) runs the AVX-512 kernels.
 bool avx512_available();
-/// The same as queue_rays / trace, in AVX-512 (same results, bit for bit). Precondition:
+/// The same as queue_rays / trace, in AVX-512 (same results, bit for bit). Preconditions:
 /// avx512_available() and layout.bytes() < 2^31 (32-bit gather offsets).
 void queue_rays_avx512(const FieldLayout& layout, const BeamFan& fan, double* cos_a, double* sin_a,
                        double* hit, RayQueue& queue);

@@ -209,6 +209,9 @@ SAFENAV_AVX512 void queue_rays_avx512(const FieldLayout& layout, const BeamFan& 
   const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
   const __m512d inf = _mm512_set1_pd(std::numeric_limits<double>::infinity());
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  // Out of reach, no ray is queued (the directions are still wanted, for people).
+  const auto reach =
+      static_cast<__mmask8>(field_in_reach(layout, fan.ox, fan.oy, fan.t_max) ? 0xff : 0);
   int queued = 0;
   for (int i = 0; i < fan.count; i += 8) {
     const int left = fan.count - i;
@@ -239,7 +242,8 @@ SAFENAV_AVX512 void queue_rays_avx512(const FieldLayout& layout, const BeamFan& 
           _mm512_cmp_pd_mask(o[a], zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(o[a], hi[a], _CMP_LT_OQ);
       inside = static_cast<__mmask8>(inside & (moving | within));
     }
-    const auto take = static_cast<__mmask8>(inside & _mm512_cmp_pd_mask(t0, t1, _CMP_LE_OQ));
+    const auto take =
+        static_cast<__mmask8>(reach & inside & _mm512_cmp_pd_mask(t0, t1, _CMP_LE_OQ));
     _mm512_mask_compressstoreu_pd(q.t0.data() + queued, take, t0);
     _mm512_mask_compressstoreu_pd(q.t1.data() + queued, take, t1);
     _mm512_mask_compressstoreu_pd(q.ux.data() + queued, take, ux);
