@@ -57,17 +57,8 @@ LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, 
   BlockingPolicy policy;
   policy.unknown_blocks = unknown == UnknownPolicy::Blocking;
   policy.outside_blocks = false;  // beams that leave the map see nothing
-  const std::vector<float> exact = distance_to_blocking(map, policy);
   layout_ = detail::FieldLayout::of(frame_.width, frame_.height);
-  distance_.assign(layout_.bytes(), 0);
-  for (int row = 0; row < frame_.height; ++row) {
-    for (int col = 0; col < frame_.width; ++col) {
-      // Free cells are at least one cell from a blocking one, so only blocking cells get 0.
-      const auto d =
-          static_cast<std::uint8_t>(std::min(255.0f, std::floor(exact[frame_.index(col, row)])));
-      distance_[layout_.offset(col, row)] = d;
-    }
-  }
+  field_ = detail::make_field(layout_, distance_to_blocking(map, policy));
   for (int i = 0; i < geometry_.beams(); ++i) {
     beam_cos_.push_back(std::cos(geometry_.angle_of(geometry_.first_step + i)));
     beam_sin_.push_back(std::sin(geometry_.angle_of(geometry_.first_step + i)));
@@ -79,7 +70,7 @@ LaserSimulator::LaserSimulator(const OccupancyMap& map, LaserGeometry geometry, 
 
 bool LaserSimulator::avx512_available() const {
   return detail::avx512_available() &&
-         layout_.bytes() < static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
+         layout_.words() < static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
 }
 
 void LaserSimulator::set_tracer(Tracer tracer) {
@@ -102,8 +93,8 @@ double LaserSimulator::cast(double x, double y, double angle, double max_range) 
   }
   const Point2 o = frame_.world_to_grid(x, y);
   const double a = angle - frame_.origin.yaw;
-  const double t = detail::trace_one({distance_.data(), layout_}, o.x, o.y, std::cos(a),
-                                     std::sin(a), max_range / frame_.resolution);
+  const double t = detail::trace_one({field_.data(), layout_}, o.x, o.y, std::cos(a), std::sin(a),
+                                     max_range / frame_.resolution);
   return t * frame_.resolution;
 }
 
@@ -136,7 +127,7 @@ void LaserSimulator::scan(const Pose2& pose, std::span<const MovingCircle> peopl
                             beam_cos_.data(),
                             beam_sin_.data(),
                             beams};
-  const detail::TraceField field{distance_.data(), layout_};
+  const detail::TraceField field{field_.data(), layout_};
   // Out of the map's reach (field_in_reach) neither kernel queues a ray; people are still drawn.
   if (tracer_ == Tracer::Avx512) {
     detail::queue_rays_avx512(layout_, fan, cos_a_.data(), sin_a_.data(), hit_.data(), queue_);

@@ -93,10 +93,10 @@ class LaserSimulator {
   GridFrame frame_;
   LaserGeometry geometry_;
   LaserNoise noise_;
-  /// Distance [cells] from each cell centre to the nearest blocking cell centre, rounded down
-  /// and capped at 255: a quarter of a float field's memory, so that far more of it stays in
-  /// cache (a scan is bound by the latency of these reads). 0 = blocking. Tiled by layout_.
-  std::vector<std::uint8_t> distance_;
+  /// Per 4 x 4-cell block, its blocking cells and lower bounds of its cells' distances to the
+  /// nearest blocking cell (maps/laser_trace.hpp): two bits per cell, so that far more of it
+  /// stays in cache (a scan is bound by the latency of these reads). Tiled by layout_.
+  std::vector<std::uint32_t> field_;
   detail::FieldLayout layout_;
   std::vector<double> beam_cos_;  ///< cos of each beam's angle in the laser frame
   std::vector<double> beam_sin_;  ///< sin of each beam's angle in the laser frame

@@ -1,11 +1,11 @@
-// The scalar ray tracing kernel (the rule is in laser_trace.hpp).
+// The scalar ray tracing kernel (the rule is in laser_trace.hpp) and the field it reads.
 //
-// Why a sphere step cannot skip a blocking cell: d, the distance stored for the ray's cell c, is
-// the distance from c's centre to the nearest blocking cell's centre, rounded down. The ray's
-// point p lies within sqrt(2)/2 of c's centre and every point of a blocking cell within
-// sqrt(2)/2 of that cell's centre, so no blocking point is nearer to p than d - sqrt(2). From
-// d = 3 on that is a step of at least 1.59 cells, longer than a grid walk's step on average;
-// below, the ray walks the grid.
+// Why a sphere step cannot skip a blocking cell: the step distance d of the ray's cell c is at
+// most c's cell distance, the distance from c's centre to the nearest blocking cell's centre,
+// rounded down. The ray's point p lies within sqrt(2)/2 of c's centre and every point of a
+// blocking cell within sqrt(2)/2 of that cell's centre, so no blocking point is nearer to p than
+// d - sqrt(2). From d = 3 on that is a step of at least 1.59 cells, longer than a grid walk's
+// step on average; below, the ray walks the grid.
 
 #include <algorithm>
 #include <cmath>
@@ -50,7 +50,7 @@ Ray start(const FieldLayout& layout, double ox, double oy, double ux, double uy,
 
 /// One step of the rule; returns the result when the ray ends (clears ray.active).
 double step(const TraceField& f, double ox, double oy, Ray& ray) {
-  const int d = f.distance[f.layout.offset(ray.col, ray.row)];
+  const int d = step_distance(f.words[f.layout.word(ray.col, ray.row)], ray.col, ray.row);
   if (d == 0) {
     ray.active = false;
     return ray.t;
@@ -82,6 +82,27 @@ double step(const TraceField& f, double ox, double oy, Ray& ray) {
 }
 
 }  // namespace
+
+std::vector<std::uint32_t> make_field(const FieldLayout& layout,
+                                      const std::vector<float>& distance) {
+  std::vector<std::uint32_t> words(layout.words(), kOpenBlock);
+  for (int row = 0; row < layout.height; ++row) {
+    for (int col = 0; col < layout.width; ++col) {
+      const float exact =
+          distance[static_cast<std::size_t>(row) * static_cast<std::size_t>(layout.width) +
+                   static_cast<std::size_t>(col)];
+      const auto d = static_cast<std::uint32_t>(std::min(255.0f, std::floor(exact)));
+      std::uint32_t& w = words[layout.word(col, row)];
+      if (d == 0) w |= 1u << (4 * (row & 3) + (col & 3));
+      std::uint32_t cls = 3;
+      while (cls > 0 && d < static_cast<std::uint32_t>(kClassFloor[cls])) --cls;
+      const int shift = 16 + 2 * (2 * ((row >> 1) & 1) + ((col >> 1) & 1));
+      if (cls < ((w >> shift) & 3u)) w = (w & ~(3u << shift)) | (cls << shift);
+      if (d < (w >> 24)) w = (w & 0x00ffffffu) | (d << 24);
+    }
+  }
+  return words;
+}
 
 RayQueue::RayQueue(int capacity) {
   const auto n = static_cast<std::size_t>(capacity);

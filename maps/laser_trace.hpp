@@ -2,14 +2,15 @@
 // Ray tracing kernels of the simulated laser (internal to safenav_maps).
 //
 // A ray enters its first blocking cell at an exact distance; both kernels find it by the same
-// rule, step for step. Each step reads the distance d [cells] of the ray's cell:
+// rule, step for step. Each step reads the step distance d [cells] of the ray's cell
+// (step_distance() below):
 //   d = 0        the ray entered a blocking cell: the result is the current distance t;
 //   d >= 3       sphere step: t += d - sqrt(2) (no blocking cell is nearer, see laser_trace.cpp);
 //   d = 1 or 2   grid walk: into the neighbour whose shared edge the ray crosses first
 //                (Amanatides & Woo), t = the exact distance of that edge.
 // The scalar kernel runs rays one step at a time, 16 interleaved; the AVX-512 kernel runs 32 in
-// vector lanes. They perform the same floating-point operations in the same order (the AVX-512
-// file is compiled without FMA contraction), so they return bit-identical results.
+// vector lanes. They perform the same floating-point operations in the same order (both files
+// are compiled without FMA contraction), so they return bit-identical results.
 
 #include <cstddef>
 #include <cstdint>
@@ -17,39 +18,68 @@
 
 namespace safenav::maps::detail {
 
-/// Smallest field distance [cells] that sphere-steps (d - sqrt(2) >= 1.59 cells; below, a grid
+/// Smallest step distance [cells] that sphere-steps (d - sqrt(2) >= 1.59 cells; below, a grid
 /// walk advances about as far per step).
 inline constexpr int kSphereFrom = 3;
 
-/// Where each cell's byte lives in the laser's distance field. The field is tiled, not row-major:
-/// 64 x 64-cell pages (4 KiB, row-major over the map) of 8 x 8 lines of 8 x 8 cells (64 bytes,
-/// one cache line). A ray, and the fan of neighbouring beams around it, then touches the same
-/// lines and pages whichever way it points; row-major, a ray along +x met a new line every row.
+/// The laser's field holds one 32-bit word per 4 x 4-cell block. "Cell distance" below is the
+/// distance [cells] from a cell's centre to the nearest blocking cell's centre, rounded down and
+/// capped at 255 (0 = blocking).
+///   bits  0-15  the block's blocking cells: bit 4 (row & 3) + (col & 3);
+///   bits 16-23  per 2 x 2 sub-block s = 2 ((row >> 1) & 1) + ((col >> 1) & 1), at bit 16 + 2 s:
+///               the class of its smallest cell distance m (0: m < 3, 1: m < 4, 2: m < 6,
+///               3: m >= 6), whose floor kClassFloor[class] <= m;
+///   bits 24-31  the block's smallest cell distance.
+/// Two bits per cell, so a 4000 x 4000 map's field is 4 MB: a scan is bound by the latency of its
+/// reads near walls, where every beam ends, and a byte per cell (16 MB) did not stay in cache.
+inline constexpr int kClassFloor[4] = {1, kSphereFrom, 4, 6};
+
+/// Word of a block with no blocking cell and every distance at the cap.
+inline constexpr std::uint32_t kOpenBlock = 0xffff0000u;
+
+/// The step distance of cell (col, row) in its block's word: 0 if blocking, else the larger of
+/// the block's smallest distance and the floor of the cell's sub-block class, both lower bounds
+/// of the cell's own distance (>= 1 for any cell that does not block). In a class-0 sub-block
+/// it is 1 or 2: the ray walks.
+inline int step_distance(std::uint32_t word, int col, int row) {
+  if ((word >> (4 * (row & 3) + (col & 3))) & 1u) return 0;
+  const auto cls = (word >> (16 + 2 * (2 * ((row >> 1) & 1) + ((col >> 1) & 1)))) & 3u;
+  const int block_min = static_cast<int>(word >> 24);
+  return block_min > kClassFloor[cls] ? block_min : kClassFloor[cls];
+}
+
+/// Where each block's word lives. The field is tiled, not row-major: 128 x 128-cell pages (4 KiB,
+/// row-major over the map) of 8 x 8 lines of 4 x 4 blocks (64 bytes, one cache line: 16 x 16
+/// cells). A ray, and the fan of neighbouring beams around it, then touches the same lines and
+/// pages whichever way it points.
 struct FieldLayout {
   int width{0};          ///< [cells]
   int height{0};         ///< [cells]
-  int pages_per_row{0};  ///< ceil(width / 64)
+  int pages_per_row{0};  ///< ceil(width / 128)
 
-  static FieldLayout of(int width, int height) { return {width, height, (width + 63) / 64}; }
-  /// Bytes of the field (whole pages), plus 3: the vector kernel loads 4 bytes per cell.
-  std::size_t bytes() const {
-    return static_cast<std::size_t>(pages_per_row) * static_cast<std::size_t>((height + 63) / 64) *
-               4096u +
-           3u;
+  static FieldLayout of(int width, int height) { return {width, height, (width + 127) / 128}; }
+  /// Words of the field (whole pages).
+  std::size_t words() const {
+    return static_cast<std::size_t>(pages_per_row) *
+           static_cast<std::size_t>((height + 127) / 128) * 1024u;
   }
-  /// Offset of cell (col, row), 0 <= col < width, 0 <= row < height.
-  std::size_t offset(int col, int row) const {
+  /// Index of the word of cell (col, row)'s block, 0 <= col < width, 0 <= row < height.
+  std::size_t word(int col, int row) const {
     const auto c = static_cast<std::size_t>(col), r = static_cast<std::size_t>(row);
-    const std::size_t page = (r >> 6) * static_cast<std::size_t>(pages_per_row) + (c >> 6);
-    return (page << 12) | (((r >> 3) & 7u) << 9) | (((c >> 3) & 7u) << 6) | ((r & 7u) << 3) |
-           (c & 7u);
+    const std::size_t page = (r >> 7) * static_cast<std::size_t>(pages_per_row) + (c >> 7);
+    return (page << 10) | (((r >> 4) & 7u) << 7) | (((c >> 4) & 7u) << 4) | (((r >> 2) & 3u) << 2) |
+           ((c >> 2) & 3u);
   }
 };
 
-/// The laser's distance field: per cell, the distance [cells] from its centre to the nearest
-/// blocking cell's centre rounded down and capped at 255; 0 = blocking. Laid out by `layout`.
+/// The field of a map whose exact distances [cells] from each cell centre to the nearest blocking
+/// cell centre are `distance` (row-major, width x height; 0 = blocking).
+std::vector<std::uint32_t> make_field(const FieldLayout& layout,
+                                      const std::vector<float>& distance);
+
+/// The laser's field (see kClassFloor), laid out by `layout`.
 struct TraceField {
-  const std::uint8_t* distance{nullptr};
+  const std::uint32_t* words{nullptr};
   FieldLayout layout;
 };
 
@@ -98,7 +128,7 @@ double trace_one(const TraceField& field, double ox, double oy, double ux, doubl
 /// True if this CPU (and OS) runs the AVX-512 kernels.
 bool avx512_available();
 /// The same as queue_rays / trace, in AVX-512 (same results, bit for bit). Preconditions:
-/// avx512_available() and layout.bytes() < 2^31 (32-bit gather offsets).
+/// avx512_available() and layout.words() < 2^31 (32-bit gather indices).
 void queue_rays_avx512(const FieldLayout& layout, const BeamFan& fan, double* cos_a, double* sin_a,
                        double* hit, RayQueue& queue);
 void trace_avx512(const TraceField& field, const RayQueue& queue, double* hit);

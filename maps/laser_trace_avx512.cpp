@@ -121,25 +121,45 @@ class Tracer {
     return _mm512_mask_mov_pd(t, zero, _mm512_set1_pd(std::numeric_limits<double>::infinity()));
   }
 
-  /// FieldLayout::offset of 8 cells.
-  SAFENAV_AVX512 static __m256i offset(__m256i col, __m256i row, __m256i pages_per_row) {
-    const __m256i seven = _mm256_set1_epi32(7);
+  /// FieldLayout::word of 8 cells.
+  SAFENAV_AVX512 static __m256i word_index(__m256i col, __m256i row, __m256i pages_per_row) {
+    const __m256i three = _mm256_set1_epi32(3), seven = _mm256_set1_epi32(7);
     const __m256i page = _mm256_add_epi32(
-        _mm256_mullo_epi32(_mm256_srli_epi32(row, 6), pages_per_row), _mm256_srli_epi32(col, 6));
+        _mm256_mullo_epi32(_mm256_srli_epi32(row, 7), pages_per_row), _mm256_srli_epi32(col, 7));
     const __m256i line =
-        _mm256_or_si256(_mm256_slli_epi32(_mm256_and_si256(_mm256_srli_epi32(row, 3), seven), 9),
-                        _mm256_slli_epi32(_mm256_and_si256(_mm256_srli_epi32(col, 3), seven), 6));
-    const __m256i cell = _mm256_or_si256(_mm256_slli_epi32(_mm256_and_si256(row, seven), 3),
-                                         _mm256_and_si256(col, seven));
-    return _mm256_or_si256(_mm256_slli_epi32(page, 12), _mm256_or_si256(line, cell));
+        _mm256_or_si256(_mm256_slli_epi32(_mm256_and_si256(_mm256_srli_epi32(row, 4), seven), 7),
+                        _mm256_slli_epi32(_mm256_and_si256(_mm256_srli_epi32(col, 4), seven), 4));
+    const __m256i block =
+        _mm256_or_si256(_mm256_slli_epi32(_mm256_and_si256(_mm256_srli_epi32(row, 2), three), 2),
+                        _mm256_and_si256(_mm256_srli_epi32(col, 2), three));
+    return _mm256_or_si256(_mm256_slli_epi32(page, 10), _mm256_or_si256(line, block));
+  }
+
+  /// step_distance of laser_trace.hpp for 8 cells of their blocks' words.
+  SAFENAV_AVX512 static __m256i step_distance(__m256i word, __m256i col, __m256i row) {
+    const __m256i one = _mm256_set1_epi32(1), three = _mm256_set1_epi32(3);
+    const __m256i bit = _mm256_add_epi32(_mm256_slli_epi32(_mm256_and_si256(row, three), 2),
+                                         _mm256_and_si256(col, three));
+    const __mmask8 blocking = _mm256_test_epi32_mask(_mm256_srlv_epi32(word, bit), one);
+    const __m256i sub = _mm256_add_epi32(_mm256_and_si256(row, _mm256_set1_epi32(2)),
+                                         _mm256_and_si256(_mm256_srli_epi32(col, 1), one));
+    const __m256i cls = _mm256_and_si256(
+        _mm256_srlv_epi32(word, _mm256_add_epi32(_mm256_set1_epi32(16), _mm256_slli_epi32(sub, 1))),
+        three);
+    const __m256i floor =
+        _mm256_permutevar8x32_epi32(_mm256_setr_epi32(kClassFloor[0], kClassFloor[1],
+                                                      kClassFloor[2], kClassFloor[3], 0, 0, 0, 0),
+                                    cls);
+    const __m256i d = _mm256_max_epi32(floor, _mm256_srli_epi32(word, 24));
+    return _mm256_mask_mov_epi32(d, blocking, _mm256_setzero_si256());
   }
 
   /// One iteration of every active lane; returns true if a lane finished.
   SAFENAV_AVX512 bool step(Lanes& l) {
-    const __m256i index = offset(l.col, l.row, pages_per_row_);
-    const __m256i word =
-        _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), l.active, index, field_.distance, 1);
-    const __m256i d = _mm256_and_si256(word, _mm256_set1_epi32(0xff));
+    const __m256i word = _mm256_mmask_i32gather_epi32(
+        _mm256_setzero_si256(), l.active, word_index(l.col, l.row, pages_per_row_),
+        reinterpret_cast<const int*>(field_.words), 4);
+    const __m256i d = step_distance(word, l.col, l.row);
     const __mmask8 hit =
         _mm256_mask_cmp_epi32_mask(l.active, d, _mm256_setzero_si256(), _MM_CMPINT_EQ);
     const __mmask8 sphere =

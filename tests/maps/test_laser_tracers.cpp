@@ -1,7 +1,7 @@
 // The laser's two ray tracers (maps/laser_trace.hpp): the AVX-512 kernel must return the scalar
-// kernel's scans bit for bit, the tiled field layout must place every cell once, and poses far
-// off the map must see nothing of it. Accuracy against an independent grid walk is tested for
-// both tracers in test_laser_simulator.cpp.
+// kernel's scans bit for bit, the field must never claim more clearance than a cell has, its tiled
+// layout must place every block once, and poses far off the map must see nothing of it. Accuracy
+// against an independent grid walk is tested for both tracers in test_laser_simulator.cpp.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,7 +13,9 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include <tuple>
 
+#include "maps/distance_field.hpp"
 #include "maps/laser_simulator.hpp"
 #include "maps/laser_trace.hpp"
 #include "test_support.hpp"
@@ -24,8 +26,8 @@ namespace {
 using Tracer = LaserSimulator::Tracer;
 constexpr double kPi = std::numbers::pi;
 
-/// A map of random blocks and unknown patches whose sides are not multiples of the 64-cell
-/// pages, so rays cross partial pages and the map's edges.
+/// A map of random blocks and unknown patches whose sides are not multiples of the 128-cell
+/// pages or the 4-cell blocks, so rays cross partial pages and blocks and the map's edges.
 OccupancyMap cluttered_map(int width, int height, unsigned seed, double yaw = 0.4) {
   std::mt19937 rng(seed);
   std::vector<CellState> cells(static_cast<std::size_t>(width) * static_cast<std::size_t>(height),
@@ -96,21 +98,19 @@ TEST(LaserTracers, Avx512EqualsScalarBitForBitOnRealMaps) {
   }
 }
 
-/// The kernels themselves, on doubles: an arbitrary byte field (any field is traced by the same
-/// rule), fans of rays from origins on, near and off the field, every queued array and every hit
+/// The kernels themselves, on doubles: an arbitrary field (any field is traced by the same rule),
+/// fans of rays from origins on, near and off the field, every queued array and every hit
 /// compared bit for bit.
 TEST(LaserTracers, Avx512KernelsEqualTheScalarKernelsBitForBit) {
   if (!detail::avx512_available()) GTEST_SKIP() << "this CPU has no AVX-512F/VL";
   const int w = 517, h = 389;
   const auto layout = detail::FieldLayout::of(w, h);
-  std::vector<std::uint8_t> field(layout.bytes(), 0);
+  std::vector<std::uint32_t> field(layout.words());
   std::mt19937 rng(5);
-  std::uniform_int_distribution<int> byte(0, 255);
-  for (int r = 0; r < h; ++r) {
-    for (int c = 0; c < w; ++c) {
-      const int v = byte(rng);
-      field[layout.offset(c, r)] = static_cast<std::uint8_t>(v < 8 ? 0 : v % 32);
-    }
+  std::uniform_int_distribution<std::uint32_t> bits(0, 0xffffu), classes(0, 0xffu), low(0, 31);
+  for (std::uint32_t& word : field) {
+    // Sparse blocking cells, any classes, small block minima: every kind of step is taken.
+    word = (bits(rng) & bits(rng) & bits(rng) & bits(rng)) | classes(rng) << 16 | low(rng) << 24;
   }
   const detail::TraceField f{field.data(), layout};
   const int beams = 1081;
@@ -162,20 +162,68 @@ TEST(LaserTracers, Avx512KernelsEqualTheScalarKernelsBitForBit) {
   }
 }
 
-TEST(LaserTracers, FieldLayoutPlacesEveryCellOnceInsideTheBuffer) {
+TEST(LaserTracers, FieldLayoutPlacesEveryBlockOnceInsideTheBuffer) {
   for (const auto& [w, h] :
-       {std::pair{1, 1}, std::pair{64, 64}, std::pair{65, 130}, std::pair{301, 203}}) {
+       {std::pair{1, 1}, std::pair{128, 128}, std::pair{129, 260}, std::pair{301, 203}}) {
     const auto layout = detail::FieldLayout::of(w, h);
     std::set<std::size_t> seen;
     for (int r = 0; r < h; ++r) {
       for (int c = 0; c < w; ++c) {
-        const std::size_t off = layout.offset(c, r);
-        ASSERT_LT(off + 3, layout.bytes()) << w << "x" << h << " cell " << c << "," << r;
-        ASSERT_TRUE(seen.insert(off).second) << w << "x" << h << " cell " << c << "," << r;
-        // Cells of one 8 x 8 block share a 64-byte line.
-        ASSERT_EQ(off / 64, layout.offset(c & ~7, r & ~7) / 64);
+        const std::size_t word = layout.word(c, r);
+        ASSERT_LT(word, layout.words()) << w << "x" << h << " cell " << c << "," << r;
+        // The cells of a 4 x 4 block share a word, and no other block has it.
+        ASSERT_EQ(word, layout.word(c & ~3, r & ~3));
+        if (c % 4 == 0 && r % 4 == 0) {
+          ASSERT_TRUE(seen.insert(word).second) << w << "x" << h << " cell " << c << "," << r;
+        }
+        // Cells of one 16 x 16 square share a 64-byte line.
+        ASSERT_EQ(word / 16, layout.word(c & ~15, r & ~15) / 16);
       }
     }
+  }
+}
+
+/// The sphere step's safety rests on step_distance never exceeding a cell's own distance (laser_
+/// trace.cpp); and the field must be tight where it can be, or the tracer takes needless steps.
+TEST(LaserTracers, FieldStepDistancesAreLowerBoundsOfTheCellDistances) {
+  for (const auto& [w, h, seed] : {std::tuple{301, 203, 7u}, std::tuple{130, 67, 9u}}) {
+    const OccupancyMap map = cluttered_map(w, h, seed);
+    const std::vector<float> exact = distance_to_blocking(map, {true, false});
+    const auto layout = detail::FieldLayout::of(w, h);
+    const std::vector<std::uint32_t> field = detail::make_field(layout, exact);
+    auto cell_distance = [&](int c, int r) {
+      return static_cast<int>(std::min(255.0f, std::floor(exact[map.frame().index(c, r)])));
+    };
+    int walks = 0, spheres = 0;
+    for (int r = 0; r < h; ++r) {
+      for (int c = 0; c < w; ++c) {
+        const int d = cell_distance(c, r);
+        const int s = detail::step_distance(field[layout.word(c, r)], c, r);
+        ASSERT_EQ(s == 0, d == 0) << "cell " << c << "," << r;
+        ASSERT_LE(s, d) << "cell " << c << "," << r;
+        // Tight: the block's smallest distance, raised to the sub-block's class floor.
+        int block_min = 255, sub_min = 255;
+        for (int rr = r & ~3; rr < std::min(h, (r & ~3) + 4); ++rr) {
+          for (int cc = c & ~3; cc < std::min(w, (c & ~3) + 4); ++cc) {
+            block_min = std::min(block_min, cell_distance(cc, rr));
+            if ((rr >> 1) == (r >> 1) && (cc >> 1) == (c >> 1)) {
+              sub_min = std::min(sub_min, cell_distance(cc, rr));
+            }
+          }
+        }
+        // A walk exactly where the sub-block is within 3 cells of a blocking one.
+        ASSERT_EQ(s < detail::kSphereFrom, sub_min < detail::kSphereFrom)
+            << "cell " << c << "," << r;
+        if (d > 0) {
+          const int floor = sub_min >= 6 ? 6 : sub_min >= 4 ? 4 : sub_min >= 3 ? 3 : 1;
+          ASSERT_EQ(s, std::max(block_min, floor)) << "cell " << c << "," << r;
+        }
+        walks += s > 0 && s < detail::kSphereFrom;
+        spheres += s >= detail::kSphereFrom;
+      }
+    }
+    EXPECT_GT(walks, 0);
+    EXPECT_GT(spheres, 0);
   }
 }
 
