@@ -156,9 +156,9 @@ class Tracer {
 
   /// One iteration of every active lane; returns true if a lane finished.
   SAFENAV_AVX512 bool step(Lanes& l) {
-    const __m256i word = _mm256_mmask_i32gather_epi32(
-        _mm256_setzero_si256(), l.active, word_index(l.col, l.row, pages_per_row_),
-        reinterpret_cast<const int*>(field_.words), 4);
+    const __m256i word =
+        _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), l.active,
+                                     word_index(l.col, l.row, pages_per_row_), field_.words, 4);
     const __m256i d = step_distance(word, l.col, l.row);
     const __mmask8 hit =
         _mm256_mask_cmp_epi32_mask(l.active, d, _mm256_setzero_si256(), _MM_CMPINT_EQ);
