@@ -176,6 +176,10 @@ bool FreeSpace::valid_segment(Point2 a, Point2 b) const {
     return false;
   }
   if (!valid_point(a.x, a.y) || !valid_point(b.x, b.y)) return false;
+  // The midpoint's cell is one the segment touches, so this changes no answer; most invalid
+  // roadmap edges cross a wall or shelf whose blocked band covers their middle, so it often
+  // answers far sooner than the trace from a.
+  if (!valid_point(0.5 * (a.x + b.x), 0.5 * (a.y + b.y))) return false;
   return trace(frame_.world_to_grid(a.x, a.y), frame_.world_to_grid(b.x, b.y));
 }
 

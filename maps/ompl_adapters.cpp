@@ -47,7 +47,7 @@ class GridMotionValidator final : public ob::MotionValidator {
   GridMotionValidator(ob::SpaceInformation* si, const FreeSpace& space, bool lazy)
       : ob::MotionValidator(si), space_(space), lazy_(lazy) {}
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
-    return lazy_ || valid_edge(space_, xy(s1), xy(s2));
+    return lazy_ || space_.valid_segment(xy(s1), xy(s2));
   }
   bool checkMotion(const ob::State* s1, const ob::State* s2,
                    std::pair<ob::State*, double>& last_valid) const override {

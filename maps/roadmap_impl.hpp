@@ -80,15 +80,8 @@ struct RoadmapPlanner::Impl {
                               std::vector<Point2>* route) const;
 };
 
-/// FreeSpace::valid_segment() with a one-cell look at the midpoint first: most invalid roadmap
-/// edges cross a wall or shelf whose blocked band covers their middle, and the midpoint's cell
-/// is one the segment touches, so the answer is the same, often far sooner.
-inline bool valid_edge(const FreeSpace& space, Point2 a, Point2 b) {
-  return space.valid_point(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)) && space.valid_segment(a, b);
-}
-
 /// False if the cell under one of the points at 1/8, 2/8 .. 7/8 of a..b (midpoint first) is not
-/// valid: then neither is the segment (a necessary condition of valid_edge(), at most 7 cell
+/// valid: then neither is the segment (a necessary condition of valid_segment(), at most 7 cell
 /// reads). On the 200 m building 3 points find 12.2 k of LazyPRM's invalid unchecked edges, 7
 /// find 15.8 k, 15 find 16.6 k.
 inline bool edge_samples_valid(const FreeSpace& space, Point2 a, Point2 b) {

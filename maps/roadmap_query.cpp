@@ -177,7 +177,7 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
     if (e.edge != kNone) {
       std::uint8_t state = edge_state[e.edge].load(std::memory_order_relaxed);
       if (state == kEdgeUnchecked) {
-        state = valid_edge(*space, point_of(e.from), point_of(e.v)) ? kEdgeValid : kEdgeInvalid;
+        state = space->valid_segment(point_of(e.from), point_of(e.v)) ? kEdgeValid : kEdgeInvalid;
         edge_state[e.edge].store(state, std::memory_order_relaxed);
       }
       if (state == kEdgeInvalid) continue;
@@ -311,7 +311,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
   }
 
   std::vector<Point2> route;
-  if (valid_edge(*space, s, g)) {
+  if (space->valid_segment(s, g)) {
     route = {s, g};
   } else {
     // Link start and goal to nearby milestones they can see.
@@ -321,7 +321,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       Links links;
       for (const auto& [d, v] : near) {
         if (links.size() >= kLinksKept) break;
-        if (valid_edge(*space, p, vertices[v])) links.emplace_back(v, d);
+        if (space->valid_segment(p, vertices[v])) links.emplace_back(v, d);
       }
       return links;
     };

@@ -181,7 +181,7 @@ PieceCheck check_roadmap_pieces(const FreeSpace& space, const std::vector<Point2
       continue;
     }
     ++out.checked;
-    if (valid_edge(space, vertices[a], vertices[b])) {
+    if (space.valid_segment(vertices[a], vertices[b])) {
       out.state[e] = kEdgeValid;
       out.forest.push_back(edges[e]);
       sets.unite(a, b);
