@@ -7,10 +7,10 @@
 #include <vector>
 
 #include "maps/default_map.hpp"
-#include "server/command.hpp"
-#include "server/devices.hpp"
-#include "server/mission.hpp"
-#include "server/telemetry.hpp"
+#include "server/mission/mission.hpp"
+#include "server/protocol/command.hpp"
+#include "server/protocol/telemetry.hpp"
+#include "server/runtime/devices.hpp"
 
 namespace safenav::server {
 namespace {

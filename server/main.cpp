@@ -10,14 +10,14 @@
 #include <iostream>
 #include <memory>
 
-#include "server/access_gate.hpp"
+#include "server/api/access_gate.hpp"
+#include "server/api/ws_server.hpp"
 #include "server/logging/audit_log.hpp"
 #include "server/logging/run_log.hpp"
-#include "server/runtime.hpp"
-#include "server/runtime_config.hpp"
+#include "server/runtime/runtime.hpp"
+#include "server/runtime/runtime_config.hpp"
 #include "server/security/access_controller.hpp"
 #include "server/security/listen_policy.hpp"
-#include "server/ws_server.hpp"
 
 namespace {
 safenav::server::WsServer* g_server = nullptr;

@@ -12,8 +12,8 @@
 
 #include "controller/tools/png_writer.hpp"
 #include "maps/default_map.hpp"
-#include "server/devices.hpp"
-#include "server/mission.hpp"
+#include "server/mission/mission.hpp"
+#include "server/runtime/devices.hpp"
 
 namespace {
 

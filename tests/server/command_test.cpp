@@ -6,7 +6,7 @@
 #include <limits>
 #include <numbers>
 
-#include "server/command.hpp"
+#include "server/protocol/command.hpp"
 
 namespace safenav::server {
 namespace {

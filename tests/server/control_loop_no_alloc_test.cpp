@@ -14,8 +14,8 @@
 #include <thread>
 
 #include "maps/default_map.hpp"
-#include "server/control_loop.hpp"
-#include "server/devices.hpp"
+#include "server/nav/control_loop.hpp"
+#include "server/runtime/devices.hpp"
 
 namespace {
 thread_local long t_allocations = 0;

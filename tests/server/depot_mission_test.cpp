@@ -20,7 +20,7 @@
 
 #include "maps/default_map.hpp"
 #include "maps/occupancy_map.hpp"
-#include "server/mission.hpp"
+#include "server/mission/mission.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define SAFENAV_TEST_SANITIZED 1

@@ -10,8 +10,8 @@ if(TARGET safenav AND TARGET safenav_device_emulator)
 endif()
 
 # open_devices() and the --base / --laser spellings.
-if(TARGET safenav_server)
+if(TARGET safenav_runtime)
   add_executable(server_devices_test devices_test.cpp)
-  target_link_libraries(server_devices_test PRIVATE safenav_server GTest::gmock_main)
+  target_link_libraries(server_devices_test PRIVATE safenav_runtime GTest::gmock_main)
   gtest_discover_tests(server_devices_test PROPERTIES LABELS "server;unit" DISCOVERY_TIMEOUT 60)
 endif()

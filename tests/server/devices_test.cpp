@@ -8,8 +8,8 @@
 
 #include "maps/default_map.hpp"
 #include "maps/occupancy_map.hpp"
-#include "server/devices.hpp"
-#include "server/runtime_config.hpp"
+#include "server/runtime/devices.hpp"
+#include "server/runtime/runtime_config.hpp"
 
 namespace safenav::server {
 namespace {

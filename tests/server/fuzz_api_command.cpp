@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "server/command.hpp"
-#include "server/server_params.hpp"
+#include "server/params/server_params.hpp"
+#include "server/protocol/command.hpp"
 
 namespace {
 bool finite(const safenav::Pose2& p) {

@@ -2,9 +2,9 @@
 # starts its own `safenav --port 0` on 127.0.0.1 (see tests/server/safenav_server.py).
 # Included by tests/server/CMakeLists.txt.
 
-if(TARGET safenav_server)
+if(TARGET safenav_runtime)
   add_executable(server_realtime_test realtime_test.cpp)
-  target_link_libraries(server_realtime_test PRIVATE safenav_server GTest::gmock_main)
+  target_link_libraries(server_realtime_test PRIVATE safenav_runtime GTest::gmock_main)
   gtest_discover_tests(server_realtime_test PROPERTIES LABELS "server;unit" DISCOVERY_TIMEOUT 60)
 endif()
 

@@ -9,8 +9,8 @@
 #include <deque>
 #include <nlohmann/json.hpp>
 
-#include "server/api_client.hpp"
-#include "server/mission_live.hpp"
+#include "server/mission/api_client.hpp"
+#include "server/mission/mission_live.hpp"
 
 namespace safenav::server {
 namespace {

@@ -12,10 +12,10 @@
 #include "maps/clearance_map.hpp"
 #include "maps/occupancy_map.hpp"
 #include "maps/roadmap_planner.hpp"
-#include "server/devices.hpp"
-#include "server/mission.hpp"
-#include "server/navigator.hpp"
-#include "server/planner_worker.hpp"
+#include "server/mission/mission.hpp"
+#include "server/nav/navigator.hpp"
+#include "server/nav/planner_worker.hpp"
+#include "server/runtime/devices.hpp"
 #include "tests/server/base_state_stub.hpp"
 
 namespace safenav::server {

@@ -6,7 +6,7 @@
 
 #include <set>
 
-#include "server/server_params.hpp"
+#include "server/params/server_params.hpp"
 
 namespace safenav::server {
 namespace {

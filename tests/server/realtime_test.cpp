@@ -1,8 +1,8 @@
-// Real-time scheduling of the control thread (server/realtime.hpp) and its config keys. Whether
+// Real-time scheduling of the control thread (server/nav/realtime.hpp) and its config keys. Whether
 // the OS grants SCHED_FIFO depends on the machine, so the oracle is the kernel itself:
 // pthread_getschedparam on the thread must agree with what the outcome claims.
 
-#include "server/realtime.hpp"
+#include "server/nav/realtime.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -14,7 +14,7 @@
 #include <fstream>
 #include <thread>
 
-#include "server/runtime_config.hpp"
+#include "server/runtime/runtime_config.hpp"
 
 namespace safenav::server {
 namespace {

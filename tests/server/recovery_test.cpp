@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "server/navigator.hpp"
-#include "server/route_progress.hpp"
+#include "server/nav/navigator.hpp"
+#include "server/nav/route_progress.hpp"
 #include "tests/server/base_state_stub.hpp"
 
 namespace safenav::server {

@@ -1,0 +1,11 @@
+# The network API: WebSocket and HTTP over libwebsockets, sessions, and the access gate that
+# applies roles, the control lease and rate limits before a command reaches the Runtime.
+add_library(safenav_api STATIC
+  access_gate.cpp
+  ws_server.cpp
+  ws_session.cpp
+  http_api.cpp
+)
+target_link_libraries(safenav_api
+  PUBLIC safenav_runtime safenav_security safenav_logging
+  PRIVATE PkgConfig::LWS spdlog::spdlog)

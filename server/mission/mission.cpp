@@ -1,0 +1,363 @@
+#include "server/mission/mission.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <time.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "hardware/sim/simulated_world.hpp"
+#include "maps/clearance_map.hpp"
+#include "maps/roadmap_planner.hpp"
+#include "server/nav/navigator.hpp"
+#include "server/nav/planner_worker.hpp"
+#include "server/runtime/devices.hpp"
+
+namespace safenav::server {
+namespace {
+
+double number(const YAML::Node& node, const std::string& where) {
+  double v = 0.0;
+  try {
+    v = node.as<double>();
+  } catch (const std::exception&) {
+    throw std::invalid_argument(where + " must be a number");
+  }
+  if (!std::isfinite(v)) throw std::invalid_argument(where + " must be finite");
+  return v;
+}
+
+Pose2 pose(const YAML::Node& node, const std::string& where) {
+  if (!node.IsMap()) throw std::invalid_argument(where + " must be a map {x, y, yaw}");
+  for (const char* key : {"x", "y"}) {
+    if (!node[key]) throw std::invalid_argument(where + "." + key + " is missing");
+  }
+  return {number(node["x"], where + ".x"), number(node["y"], where + ".y"),
+          node["yaw"] ? number(node["yaw"], where + ".yaw") : 0.0};
+}
+
+nlohmann::json yaml_to_json_numbers(const YAML::Node& node, const std::string& where) {
+  if (!node.IsMap()) throw std::invalid_argument(where + " must be a map {name: value}");
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& item : node) {
+    const std::string name = item.first.as<std::string>();
+    out[name] = number(item.second, where + "." + name);
+  }
+  return out;
+}
+
+// Tolerance on "clearance below z_safe" before a cycle counts as a violation [m] (the
+// Navigator's rule for the perceived count).
+constexpr double kViolationTolerance = 1e-3;
+
+/// [s] CPU time of the calling thread: what a run costs, whatever else the machine is doing.
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
+
+Mission parse_mission(const std::string& text, const std::string& where) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(where + ": " + e.what());
+  }
+  if (!root.IsMap()) throw std::invalid_argument(where + ": must be a map with 'steps'");
+  Mission m;
+  for (const auto& item : root) {
+    const std::string key = item.first.as<std::string>();
+    if (key == "steps" || key == "goals") continue;
+    if (key == "timeout") {
+      m.timeout = number(item.second, where + ": timeout");
+      if (m.timeout <= 0) throw std::invalid_argument(where + ": timeout must be > 0 s");
+    } else if (key == "initial_pose") {
+      m.initial_pose = pose(item.second, where + ": initial_pose");
+    } else if (key == "map") {
+      m.map = item.second.as<std::string>();
+    } else {
+      throw std::invalid_argument(where + ": unknown key '" + key + "'");
+    }
+  }
+  // "goals: [...]" is shorthand for a list of goal steps.
+  if (const auto goals = root["goals"]) {
+    if (!goals.IsSequence()) throw std::invalid_argument(where + ": goals must be a list");
+    for (std::size_t i = 0; i < goals.size(); ++i) {
+      MissionStep s;
+      s.goal = pose(goals[i], where + ": goals[" + std::to_string(i) + "]");
+      if (goals[i]["timeout"])
+        s.timeout =
+            number(goals[i]["timeout"], where + ": goals[" + std::to_string(i) + "].timeout");
+      m.steps.push_back(s);
+    }
+  }
+  if (const auto steps = root["steps"]) {
+    if (!steps.IsSequence()) throw std::invalid_argument(where + ": steps must be a list");
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+      const std::string at = where + ": steps[" + std::to_string(i) + "]";
+      const YAML::Node s = steps[i];
+      MissionStep step;
+      if (s["goal"]) {
+        step.kind = MissionStep::Kind::Goal;
+        step.goal = pose(s["goal"], at + ".goal");
+        if (s["timeout"]) step.timeout = number(s["timeout"], at + ".timeout");
+        if (step.timeout <= 0) throw std::invalid_argument(at + ".timeout must be > 0 s");
+      } else if (s["wait"]) {
+        step.kind = MissionStep::Kind::Wait;
+        step.wait = number(s["wait"], at + ".wait");
+        if (step.wait < 0) throw std::invalid_argument(at + ".wait must be >= 0 s");
+      } else if (s["params"]) {
+        step.kind = MissionStep::Kind::Params;
+        step.values = yaml_to_json_numbers(s["params"], at + ".params");
+      } else {
+        throw std::invalid_argument(at + " must have one of goal, wait, params");
+      }
+      m.steps.push_back(step);
+    }
+  }
+  if (m.steps.empty()) throw std::invalid_argument(where + ": the mission has no steps");
+  return m;
+}
+
+Mission load_mission(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::invalid_argument("mission " + file.string() + ": cannot open");
+  std::stringstream text;
+  text << in.rdbuf();
+  Mission m = parse_mission(text.str(), "mission " + file.string());
+  if (m.map && m.map->is_relative()) m.map = file.parent_path() / *m.map;
+  return m;
+}
+
+const char* to_string(MissionEnd end) {
+  switch (end) {
+    case MissionEnd::Completed:
+      return "completed";
+    case MissionEnd::GoalFailed:
+      return "goal_failed";
+    case MissionEnd::Refused:
+      return "refused";
+    case MissionEnd::EmergencyStop:
+      return "emergency_stop";
+    case MissionEnd::ConnectionLost:
+      return "connection_lost";
+    case MissionEnd::Timeout:
+      return "timeout";
+  }
+  return "?";
+}
+
+int exit_code(MissionEnd end) {
+  switch (end) {
+    case MissionEnd::Completed:
+      return 0;
+    case MissionEnd::ConnectionLost:
+      return 3;
+    default:
+      return 1;
+  }
+}
+
+nlohmann::json to_json(const MissionReport& r) {
+  nlohmann::json goals = nlohmann::json::array();
+  auto finite_or_null = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  };
+  for (const auto& g : r.goals) {
+    goals.push_back({{"goal", {{"x", g.goal.x}, {"y", g.goal.y}, {"yaw", g.goal.yaw}}},
+                     {"result", g.result},
+                     {"reached", g.result == "reached"},
+                     {"time_s", g.time_s},
+                     {"path_length_m", g.path_length_m},
+                     {"min_clearance_m", finite_or_null(g.min_clearance_m)},
+                     {"violations", g.violations},
+                     {"clearance_source", g.clearance_source},
+                     {"perceived_min_clearance_m", finite_or_null(g.perceived_min_clearance_m)},
+                     {"perceived_violations", g.perceived_violations},
+                     {"min_map_clearance_m", finite_or_null(g.min_map_clearance_m)},
+                     {"recoveries", g.recoveries},
+                     {"message", g.message}});
+  }
+  return {{"ok", r.ok},
+          {"end", to_string(r.end)},
+          {"goals", goals},
+          {"sim_time_s", r.sim_time_s},
+          {"wall_time_s", r.wall_time_s},
+          {"cpu_time_s", r.cpu_time_s},
+          {"speedup", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
+          {"speedup_cpu", r.cpu_time_s > 0 ? r.sim_time_s / r.cpu_time_s : 0.0},
+          {"collision", r.collision},
+          {"message", r.message},
+          {"events", r.events}};
+}
+
+MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
+                          const OfflineOptions& options) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_seconds();
+  MissionReport report;
+  ServerParams params = options.params;
+  params.controller.control_period = options.period;
+  const auto table = make_param_table();
+
+  hardware::sim::SimulationConfig sim;
+  sim.robot_radius = params.controller.robot_radius;
+  sim.laser_mount = options.laser_mount;
+  sim.laser = laser_geometry(options.laser_model);
+  sim.seed = options.seed;
+  hardware::sim::SimulatedWorld world(map, sim);
+  // One clearance field for the start pose, the true-clearance record and every roadmap.
+  const auto field = std::make_shared<const maps::ClearanceMap>(map);
+  const maps::ClearanceMap& clearance = *field;
+  world.set_pose(mission.initial_pose.value_or(most_open_pose(clearance)));
+
+  auto planner = std::make_unique<maps::RoadmapPlanner>(
+      field, planner_config(params, options.seed, clearance));
+  NavigatorConfig nav_config;
+  nav_config.laser_mount = options.laser_mount;
+  Navigator nav(params, nav_config);
+  auto frame = std::make_unique<TelemetryFrame>();
+  auto outcome = std::make_unique<PlanOutcome>();
+
+  const double dt = options.period;
+  double t = 0.0;
+  Twist2 last_command;
+  auto cycle = [&] {
+    world.advance(dt);
+    t += dt;
+    const auto& scan = world.latest_scan();
+    const Twist2 cmd = nav.step(t, world.base_state(), scan ? &*scan : nullptr, frame.get());
+    world.set_command(cmd);
+    PlanRequest request;
+    if (nav.take_plan_request(&request)) {
+      const maps::PlanResult result = planner->plan(request.start, request.goal);
+      if (options.record_trace && !result.waypoints.empty()) {
+        report.trace.routes.push_back(result.waypoints);
+        report.trace.route_times.push_back(t);
+      }
+      to_outcome(result, request.id, outcome.get());
+      nav.on_plan_outcome(*outcome, t);
+    }
+    NavEvent event;
+    while (nav.take_event(&event)) {
+      char line[sizeof(event.message.text) + 48];
+      std::snprintf(line, sizeof line, "t=%.2f s %s: %s", event.t, to_string(event.level),
+                    event.message.c_str());
+      report.events.emplace_back(line);
+    }
+    last_command = cmd;
+  };
+
+  // A few cycles first, so the Navigator has a pose and a scan before the first goal.
+  for (int i = 0; i < 8; ++i) cycle();
+  bool failed = false;
+  for (const MissionStep& step : mission.steps) {
+    if (failed || t >= mission.timeout) break;
+    if (step.kind == MissionStep::Kind::Wait) {
+      const double end = t + step.wait;
+      while (t < end) cycle();  // cycle() advances t
+      continue;
+    }
+    if (step.kind == MissionStep::Kind::Params) {
+      ServerParams next;
+      const ParamUpdate update = table.apply(params, step.values, &next);
+      if (!update.ok) {
+        report.message = "params step refused: " + update.message;
+        report.end = MissionEnd::Refused;
+        failed = true;
+        break;
+      }
+      if (roadmap_affected(params, next)) {
+        planner = std::make_unique<maps::RoadmapPlanner>(
+            field, planner_config(next, options.seed, clearance));
+      }
+      params = next;
+      nav.set_params(params);
+      continue;
+    }
+    NavCommand cmd;
+    cmd.op = NavOp::Goal;
+    cmd.pose = step.goal;
+    nav.handle(cmd, t);
+    GoalReport g;
+    g.goal = step.goal;
+    g.min_map_clearance_m = INFINITY;
+    g.min_clearance_m = INFINITY;
+    const double start = t;
+    while (!nav.mission_done() && t - start < step.timeout && t < mission.timeout) {
+      cycle();
+      // The safety figure is the truth, not what the laser saw: the simulator's disc at its
+      // true pose against the map and the true people (they move within one cycle).
+      const Pose2 p = world.true_pose();
+      const double radius = params.controller.robot_radius;
+      const double map_clearance = clearance.clearance_bilinear(p.x, p.y) - radius;
+      double true_clearance = map_clearance;
+      for (const maps::MovingCircle& person : world.people()) {
+        true_clearance = std::min(
+            true_clearance, std::hypot(person.x - p.x, person.y - p.y) - person.radius - radius);
+      }
+      g.min_map_clearance_m = std::min(g.min_map_clearance_m, map_clearance);
+      g.min_clearance_m = std::min(g.min_clearance_m, true_clearance);
+      if (true_clearance < params.controller.z_safe - kViolationTolerance) ++g.violations;
+      if (options.record_trace) {
+        const NavDiagnostics d = nav.diagnostics();
+        report.trace.samples.push_back({t, p, map_clearance, true_clearance,
+                                        static_cast<int>(report.goals.size()), last_command,
+                                        d.route_index, d.avoiding, d.active_rows,
+                                        d.perceived_clearance, d.recovery != RecoveryPhase::Idle});
+      }
+      if (world.collision()) {
+        report.collision = world.collision()->what;
+        break;
+      }
+    }
+    const GoalRecord& rec = nav.goal_records()[0];
+    g.time_s = t - start;
+    g.path_length_m = rec.path_length;
+    g.perceived_min_clearance_m = rec.min_clearance;
+    g.perceived_violations = rec.violations;
+    g.recoveries = rec.recoveries;
+    g.message = rec.message.c_str();
+    if (rec.result == GoalResult::Reached) {
+      g.result = "reached";
+    } else if (rec.result == GoalResult::Active) {
+      g.result = "timeout";
+      g.message = "not reached within " + std::to_string(step.timeout) + " s";
+      NavCommand cancel;
+      cancel.op = NavOp::Cancel;
+      nav.handle(cancel, t);
+    } else {
+      g.result = to_string(rec.result);
+    }
+    if (!report.collision.empty()) {
+      g.result = "failed";
+      g.message = "collision: " + report.collision;
+    }
+    failed = g.result != "reached" || g.violations > 0;
+    report.goals.push_back(g);
+  }
+  report.sim_time_s = t;
+  report.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  report.cpu_time_s = thread_cpu_seconds() - cpu0;
+  int goals = 0;
+  for (const auto& s : mission.steps) goals += s.kind == MissionStep::Kind::Goal ? 1 : 0;
+  report.ok = !failed && report.collision.empty() && static_cast<int>(report.goals.size()) == goals;
+  if (!report.ok && report.end == MissionEnd::Completed) {
+    report.end = t >= mission.timeout ? MissionEnd::Timeout : MissionEnd::GoalFailed;
+  }
+  if (report.message.empty()) {
+    report.message = report.ok ? "all goals reached" : "mission failed";
+  }
+  return report;
+}
+
+}  // namespace safenav::server

@@ -1,0 +1,119 @@
+#pragma once
+// Headless missions: a mission file (YAML or JSON: goals, waits, parameter changes, timeouts)
+// and the offline runner that steps the Navigator and a SimulatedWorld as fast as the CPU
+// allows, producing the per-goal report (reached, time, path length, clearance, violations).
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "controller/pose.hpp"
+#include "maps/occupancy_map.hpp"
+#include "server/params/server_params.hpp"
+
+namespace safenav::server {
+
+struct MissionStep {
+  enum class Kind { Goal, Wait, Params } kind{Kind::Goal};
+  Pose2 goal;             ///< Goal (map frame)
+  double timeout{120.0};  ///< [s] Goal: fail if not reached within this
+  double wait{0.0};       ///< [s] Wait
+  nlohmann::json values;  ///< Params: {name: value}
+};
+
+struct Mission {
+  std::vector<MissionStep> steps;
+  std::optional<Pose2> initial_pose;         ///< offline start pose (default: most open point)
+  std::optional<std::filesystem::path> map;  ///< offline map (relative to the mission file)
+  double timeout{600.0};                     ///< [s] whole mission
+};
+
+/// Parses a mission file; throws std::invalid_argument naming the file, step and field.
+Mission load_mission(const std::filesystem::path& file);
+/// Parses mission text (YAML or JSON); `where` names the source in messages.
+Mission parse_mission(const std::string& text, const std::string& where);
+
+struct GoalReport {
+  Pose2 goal;
+  std::string result;  ///< reached | failed | timeout | cancelled
+  double time_s{0.0};
+  double path_length_m{0.0};
+  /// [m] The safety figure: offline the TRUE clearance (the simulator's robot disc at its true
+  /// pose to the nearest map cell or person); live the perceived one (the only one a client
+  /// sees). `clearance_source` says which.
+  double min_clearance_m{0.0};
+  int violations{0};  ///< cycles (live: frames) with min_clearance_m < z_safe - 1 mm
+  std::string clearance_source{"true"};   ///< "true" (offline) | "perceived" (live)
+  double perceived_min_clearance_m{0.0};  ///< [m] smallest clearance the controller saw (laser)
+  int perceived_violations{0};            ///< cycles with the perceived clearance < z_safe - 1 mm
+  double min_map_clearance_m{0.0};        ///< [m] true disc to the map only (offline; NaN live)
+  int recoveries{0};  ///< stall recoveries (re-plan + turn in place) while active
+  std::string message;
+};
+
+/// One control cycle of an offline run (recorded only with OfflineOptions::record_trace).
+struct TraceSample {
+  double t{0.0};                      ///< [s] simulated time
+  Pose2 pose;                         ///< true pose (map frame)
+  double map_clearance_m{0.0};        ///< [m] true distance from the robot's disc to the map
+  double true_clearance_m{0.0};       ///< [m] true distance from the disc to the map or a person
+  int goal{-1};                       ///< index into MissionReport::goals being driven to, else -1
+  Twist2 command;                     ///< what the Navigator commanded this cycle
+  int route_index{0};                 ///< target waypoint of the current route
+  bool avoiding{false};               ///< controller in steering mode z2 (Avoid)
+  int active_rows{0};                 ///< barrier rows active at the QP optimum
+  double perceived_clearance_m{0.0};  ///< [m] smallest clearance the controller saw (laser)
+  bool recovering{false};             ///< a stall recovery (re-plan, stop, turn) is under way
+};
+
+/// What an offline run drove, for figures: every cycle's pose and each goal's planned route.
+struct OfflineTrace {
+  std::vector<TraceSample> samples;
+  std::vector<std::vector<Pose2>> routes;  ///< every route the planner returned, in order
+  std::vector<double> route_times;         ///< [s] when each route arrived
+};
+
+/// How a mission run ended (the first reason it stopped).
+enum class MissionEnd {
+  Completed,       ///< every step done (ok also needs every goal reached without violation)
+  GoalFailed,      ///< a goal failed, timed out, was cancelled or had clearance violations
+  Refused,         ///< the server (or the parameter table offline) refused a command
+  EmergencyStop,   ///< the emergency stop was engaged during the mission
+  ConnectionLost,  ///< live: the connection to the server failed or was lost
+  Timeout,         ///< the whole mission's timeout (or the roadmap wait) ran out
+};
+const char* to_string(MissionEnd end);
+/// The process exit code: 0 Completed, 3 ConnectionLost, 1 otherwise (2 is bad input).
+int exit_code(MissionEnd end);
+
+struct MissionReport {
+  bool ok{false};
+  MissionEnd end{MissionEnd::Completed};
+  std::vector<GoalReport> goals;
+  double sim_time_s{0.0};
+  double wall_time_s{0.0};
+  double cpu_time_s{0.0};  ///< offline: CPU time of the run's thread [s] (load-independent)
+  std::string collision;   ///< empty if none
+  std::string message;
+  std::vector<std::string> events;  ///< offline: the Navigator's events, "t=12.3 s warn: ..."
+  OfflineTrace trace;               ///< empty unless OfflineOptions::record_trace
+};
+
+nlohmann::json to_json(const MissionReport& report);
+
+struct OfflineOptions {
+  ServerParams params;
+  double period{0.025};  ///< [s] control period
+  unsigned seed{1};
+  std::string laser_model{"UTM-30LX"};
+  Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};
+  bool record_trace{false};  ///< fill MissionReport::trace (allocates per cycle)
+};
+
+/// Runs the mission on `map` in simulated time.
+MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
+                          const OfflineOptions& options);
+
+}  // namespace safenav::server

@@ -1,0 +1,163 @@
+// safenav-mission: runs a mission file headless and writes a JSON report. --offline steps the
+// Navigator and the simulator in-process; --server URL drives a live safenav over API v1.
+// Exit: 0 every goal reached without a clearance violation, 1 the mission failed (goal failed
+// or timed out, command refused, emergency stop), 2 bad input, 3 connection failed or lost.
+
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+
+#include "maps/default_map.hpp"
+#include "server/mission/api_client.hpp"
+#include "server/mission/mission.hpp"
+#include "server/mission/mission_live.hpp"
+#include "server/runtime/runtime_config.hpp"
+
+namespace {
+
+using namespace safenav::server;
+
+/// One CSV row per control cycle and one comment line per route, for diagnosing a run.
+void write_trace(const OfflineTrace& trace, const std::string& file) {
+  std::ofstream out(file);
+  for (std::size_t i = 0; i < trace.routes.size(); ++i) {
+    out << "# route " << i << " at t=" << trace.route_times[i] << " s:";
+    for (const auto& w : trace.routes[i]) out << " (" << w.x << ", " << w.y << ")";
+    out << "\n";
+  }
+  out << "t,x,y,yaw,map_clearance,true_clearance,goal,v,omega,route_index,avoiding,active_rows,"
+         "perceived_clearance,recovering\n";
+  for (const TraceSample& s : trace.samples) {
+    out << s.t << ',' << s.pose.x << ',' << s.pose.y << ',' << s.pose.yaw << ','
+        << s.map_clearance_m << ',' << s.true_clearance_m << ',' << s.goal << ',' << s.command.v
+        << ',' << s.command.omega << ',' << s.route_index << ',' << (s.avoiding ? 1 : 0) << ','
+        << s.active_rows << ',' << s.perceived_clearance_m << ',' << (s.recovering ? 1 : 0) << "\n";
+  }
+  if (!out) throw std::runtime_error("cannot write the trace to " + file);
+}
+
+MissionReport run_offline_file(const Mission& mission, const std::string& map, unsigned seed,
+                               const std::string& laser_model, bool trace,
+                               const std::vector<std::string>& params, nlohmann::json* extra) {
+  const std::filesystem::path map_path = !map.empty() ? std::filesystem::path(map)
+                                         : mission.map.has_value()
+                                             ? *mission.map
+                                             : safenav::maps::default_map_yaml();
+  const auto occupancy = safenav::maps::OccupancyMap::load(map_path);
+  OfflineOptions options;
+  options.seed = seed;
+  options.laser_model = laser_model;
+  options.record_trace = trace;
+  apply_param_overrides(params, &options.params);
+  (*extra)["mode"] = "offline";
+  (*extra)["map"] = map_path.string();
+  return run_offline(mission, occupancy, options);
+}
+
+MissionReport run_server(const Mission& mission, const std::string& url, const std::string& token,
+                         const ApiClientOptions& client_options, nlohmann::json* extra) {
+  const ApiEndpoint endpoint = parse_endpoint(url);  // throws invalid_argument: exit 2
+  (*extra)["mode"] = "live";
+  (*extra)["server"] = endpoint.url();
+  if (mission.initial_pose || mission.map) {
+    std::cerr << "safenav-mission: note: initial_pose and map are offline settings; the live "
+                 "server keeps its own map and robot pose\n";
+  }
+  std::unique_ptr<ApiClient> client;
+  try {
+    client = std::make_unique<ApiClient>(endpoint, client_options);
+  } catch (const std::runtime_error& e) {
+    MissionReport r;
+    r.end = MissionEnd::ConnectionLost;
+    r.message = e.what();
+    return r;
+  }
+  LiveOptions options;
+  options.token = token;
+  return run_live(mission, *client, options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "safenav-mission: run a mission (goals, waits, parameter changes) headless and write a "
+      "JSON report.\n"
+      "  --offline      step the Navigator and the simulator in-process, as fast as the CPU "
+      "allows\n"
+      "  --server URL   drive a running safenav (e.g. ws://127.0.0.1:8080 or the http:// address "
+      "it prints)\n"
+      "Exit status: 0 all goals reached, 1 mission failed (goal, refusal, emergency stop), 2 bad "
+      "input, 3 connection failed or lost."};
+  std::string mission_file, map, report_file, trace_file, laser_model = "UTM-30LX";
+  bool offline = false;
+  std::string server, token, ca_file;
+  bool allow_self_signed = false;
+  std::vector<std::string> params;
+  unsigned seed = 1;
+  app.add_option("mission", mission_file, "mission file (YAML or JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  auto* offline_flag =
+      app.add_flag("--offline", offline, "simulate in-process instead of driving a live server");
+  auto* server_opt = app.add_option(
+      "--server", server, "ws[s]://HOST:PORT[/ws] or http[s]://HOST:PORT of a live safenav");
+  offline_flag->excludes(server_opt);
+  app.add_option("--token", token,
+                 "access token for a server started with --tokens (default: $SAFENAV_TOKEN)")
+      ->needs(server_opt);
+  app.add_option("--ca", ca_file, "wss: CA bundle to trust (default: the system's)")
+      ->needs(server_opt);
+  app.add_flag("--allow-self-signed", allow_self_signed,
+               "wss: accept a self-signed certificate (testing only)")
+      ->needs(server_opt);
+  app.add_option("--map", map,
+                 "map YAML (offline; default: the mission's map, else the bundled one)")
+      ->excludes(server_opt);
+  app.add_option("--report", report_file, "write the JSON report here (default: stdout)");
+  app.add_option("--trace", trace_file,
+                 "offline: write every control cycle (pose, command, mode, clearances) as CSV")
+      ->excludes(server_opt);
+  app.add_option("--param", params, "NAME=VALUE parameter override (offline, repeatable)")
+      ->excludes(server_opt);
+  app.add_option("--seed", seed, "roadmap and simulator seed (offline)")->excludes(server_opt);
+  app.add_option("--laser-model", laser_model, "URG-04LX | UTM-30LX | UST-10LX (offline)")
+      ->excludes(server_opt);
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::warn);
+  try {
+    if (!offline && server.empty()) {
+      throw std::invalid_argument("say where to run the mission: --offline or --server URL");
+    }
+    if (token.empty()) {
+      if (const char* env = std::getenv("SAFENAV_TOKEN")) token = env;
+    }
+    const Mission mission = load_mission(mission_file);
+    nlohmann::json extra;
+    ApiClientOptions client_options;
+    client_options.ca_file = ca_file;
+    client_options.allow_self_signed = allow_self_signed;
+    const MissionReport report =
+        offline
+            ? run_offline_file(mission, map, seed, laser_model, !trace_file.empty(), params, &extra)
+            : run_server(mission, server, token, client_options, &extra);
+    if (!trace_file.empty()) write_trace(report.trace, trace_file);
+    nlohmann::json j = to_json(report);
+    j.update(extra);
+    if (report_file.empty()) {
+      std::cout << j.dump(2) << std::endl;
+    } else {
+      std::ofstream out(report_file);
+      out << j.dump(2) << std::endl;
+      if (!out) throw std::runtime_error("cannot write the report to " + report_file);
+    }
+    if (!report.ok) std::cerr << "safenav-mission: " << report.message << std::endl;
+    return report.ok ? 0 : std::max(1, exit_code(report.end));
+  } catch (const std::exception& e) {
+    std::cerr << "safenav-mission: " << e.what() << std::endl;
+    return 2;
+  }
+}

@@ -1,0 +1,13 @@
+# What the robot does: the Navigator (goals, missions, route legs), route progress and stall
+# recovery, the planner worker thread, and the 40 Hz control loop with its real-time set-up.
+add_library(safenav_nav STATIC
+  navigator.cpp
+  route_progress.cpp
+  planner_worker.cpp
+  control_loop.cpp
+  realtime.cpp
+)
+target_link_libraries(safenav_nav
+  PUBLIC safenav_server_protocol safenav_server_params safenav_controller safenav_maps
+         safenav_hardware Threads::Threads
+  PRIVATE spdlog::spdlog)

@@ -1,0 +1,511 @@
+#include "server/nav/navigator.hpp"
+
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+#include "controller/controller.hpp"
+#include "controller/obstacle_tracker.hpp"
+#include "controller/obstacles.hpp"
+#include "server/nav/route_progress.hpp"
+
+namespace safenav::server {
+
+const char* to_string(EventLevel level) {
+  switch (level) {
+    case EventLevel::Info:
+      return "info";
+    case EventLevel::Warn:
+      return "warn";
+    case EventLevel::Error:
+      return "error";
+  }
+  return "info";
+}
+
+const char* to_string(GoalResult result) {
+  switch (result) {
+    case GoalResult::Pending:
+      return "pending";
+    case GoalResult::Active:
+      return "active";
+    case GoalResult::Reached:
+      return "reached";
+    case GoalResult::Failed:
+      return "failed";
+    case GoalResult::Cancelled:
+      return "cancelled";
+  }
+  return "pending";
+}
+
+namespace {
+
+bool finite(const Pose2& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.yaw);
+}
+bool finite(const Twist2& v) { return std::isfinite(v.v) && std::isfinite(v.omega); }
+
+controller::ExtractionSettings extraction(const controller::ControllerParams& p) {
+  return {p.scan_sectors, p.scan_influence_range, p.point_radius};
+}
+
+// Tolerance on "clearance below z_safe" before a cycle counts as a violation [m].
+constexpr double kViolationTolerance = 1e-3;
+// [m] Route legs longer than this are followed through evenly spaced intermediate targets.
+// Measured on depot_long.yaml (docs/architecture.md, "Stall recovery"): unsplit, a robot pushed
+// off a 14 m aisle leg by z2 heads straight for the far waypoint past the posts; 6 m cut the
+// recoveries from 17 to 8 over seeds 1..20 (2 m and 3 m each lost one seed).
+constexpr double kMaxRouteLeg = 6.0;
+// [s] A controller fault is reported again only after this long without one.
+constexpr double kControlFaultRearm = 2.0;
+
+}  // namespace
+
+struct Navigator::Impl {
+  explicit Impl(const controller::ControllerParams& p)
+      : controller(p), tracker(controller::tracker_settings(p)) {}
+  controller::Controller controller;
+  controller::ObstacleTracker tracker;
+  controller::RowBeams row_beams{};
+  RouteProgress route;
+  controller::ControlOutput last_output;
+  controller::ObstacleSet obstacles;
+  bool control_fault_reported{false};
+  double last_control_fault{-1e300};  ///< [s] last cycle the controller braked on a fault
+  StallRecovery recovery;
+};
+
+Navigator::Navigator(const ServerParams& params, NavigatorConfig config)
+    : impl_(std::make_unique<Impl>(params.controller)), params_(params), config_(config) {
+  impl_->recovery = StallRecovery(config_.recovery);  // validates the recovery settings
+}
+
+Navigator::~Navigator() = default;
+
+void Navigator::emit(EventLevel level, double t, const char* fmt, ...) {
+  NavEvent& e = events_[(event_head_ + event_count_) % events_.size()];
+  if (event_count_ == events_.size()) {
+    event_head_ = (event_head_ + 1) % events_.size();  // drop the oldest
+  } else {
+    ++event_count_;
+  }
+  e.level = level;
+  e.t = t;
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(e.message.text.data(), e.message.text.size(), fmt, args);
+  va_end(args);
+}
+
+bool Navigator::take_event(NavEvent* out) {
+  if (event_count_ == 0) return false;
+  *out = events_[event_head_];
+  event_head_ = (event_head_ + 1) % events_.size();
+  --event_count_;
+  return true;
+}
+
+std::span<const GoalRecord> Navigator::goal_records() const {
+  return {goals_.data(), static_cast<std::size_t>(goal_count_)};
+}
+
+NavDiagnostics Navigator::diagnostics() const {
+  const controller::ControlOutput& out = impl_->last_output;
+  NavDiagnostics d;
+  d.route_index = impl_->route.index();
+  d.avoiding = out.mode == controller::SteeringMode::Avoid;
+  d.active_rows = out.active_rows;
+  d.perceived_clearance = out.min_clearance;
+  d.recovery = impl_->recovery.phase();
+  d.recoveries = recoveries_;
+  d.recovery_heading = impl_->recovery.heading(pose_);
+  return d;
+}
+
+bool Navigator::mission_done() const {
+  for (int i = 0; i < goal_count_; ++i) {
+    const GoalResult r = goals_[static_cast<std::size_t>(i)].result;
+    if (r == GoalResult::Pending || r == GoalResult::Active) return false;
+  }
+  return true;
+}
+
+void Navigator::set_params(const ServerParams& params) {
+  params_ = params;
+  impl_->controller.set_params(params.controller);
+  const controller::TrackerSettings tracking = controller::tracker_settings(params.controller);
+  if (!(tracking == impl_->tracker.settings()))
+    impl_->tracker = controller::ObstacleTracker(tracking);
+}
+
+void Navigator::halt(NavState state) {
+  state_ = state;
+  impl_->route.clear();
+  impl_->recovery.reset();
+  route_count_ = 0;
+  awaited_plan_ = 0;
+  plan_wanted_ = false;
+  impl_->controller.reset();
+}
+
+void Navigator::request_plan(double t) {
+  plan_request_.id = next_plan_id_++;
+  plan_request_.start = pose_;
+  plan_request_.goal = goals_[static_cast<std::size_t>(mission_index_)].goal;
+  awaited_plan_ = plan_request_.id;
+  plan_wanted_ = true;
+  if (state_ != NavState::Paused) state_ = NavState::Planning;
+  (void)t;
+}
+
+bool Navigator::take_plan_request(PlanRequest* out) {
+  if (!plan_wanted_) return false;
+  plan_wanted_ = false;
+  *out = plan_request_;
+  return true;
+}
+
+void Navigator::start_goal(int index, double t) {
+  mission_index_ = index;
+  GoalRecord& g = goals_[static_cast<std::size_t>(index)];
+  g.result = GoalResult::Active;
+  g.t_start = t;
+  recoveries_ = 0;
+  impl_->recovery.reset();
+  impl_->controller.reset();
+  request_plan(t);
+}
+
+void Navigator::finish_goal(GoalResult result, double t, const char* why) {
+  if (goal_count_ == 0) return;
+  GoalRecord& g = goals_[static_cast<std::size_t>(mission_index_)];
+  if (g.result == GoalResult::Active) {
+    g.result = result;
+    g.t_end = t;
+    g.message.assign(why);
+  }
+  if (result == GoalResult::Reached && mission_index_ + 1 < goal_count_) {
+    emit(EventLevel::Info, t, "goal %d of %d reached", mission_index_ + 1, goal_count_);
+    start_goal(mission_index_ + 1, t);
+    return;
+  }
+  // The mission ends here: every goal not yet run is cancelled.
+  for (int i = mission_index_ + 1; i < goal_count_; ++i) {
+    GoalRecord& rest = goals_[static_cast<std::size_t>(i)];
+    rest.result = GoalResult::Cancelled;
+    rest.message.assign(why);
+  }
+  if (result == GoalResult::Reached) {
+    emit(EventLevel::Info, t,
+         goal_count_ > 1 ? "mission complete: %d goals reached" : "goal reached", goal_count_);
+    halt(NavState::Reached);
+  } else if (result == GoalResult::Failed) {
+    emit(EventLevel::Error, t, "goal %d failed: %s", mission_index_ + 1, why);
+    halt(NavState::Failed);
+  } else {
+    halt(estop_ ? NavState::EStop : NavState::Idle);
+  }
+}
+
+void Navigator::handle(const NavCommand& cmd, double t) {
+  switch (cmd.op) {
+    case NavOp::Goal:
+    case NavOp::Mission: {
+      if (estop_) {
+        emit(EventLevel::Warn, t, "goal ignored: emergency stop engaged (release it first)");
+        return;
+      }
+      finish_goal(GoalResult::Cancelled, t, "superseded by a new goal");
+      const int n = cmd.op == NavOp::Goal
+                        ? 1
+                        : std::clamp(cmd.goal_count, 0, static_cast<int>(goals_.size()));
+      if (n == 0) return;
+      goal_count_ = n;
+      for (int i = 0; i < n; ++i) {
+        goals_[static_cast<std::size_t>(i)] = GoalRecord{};
+        goals_[static_cast<std::size_t>(i)].goal =
+            cmd.op == NavOp::Goal ? cmd.pose : cmd.goals[static_cast<std::size_t>(i)];
+      }
+      start_goal(0, t);
+      return;
+    }
+    case NavOp::Cancel:
+      if (!mission_done()) emit(EventLevel::Info, t, "navigation cancelled");
+      finish_goal(GoalResult::Cancelled, t, "cancelled by the operator");
+      if (!estop_) halt(NavState::Idle);
+      return;
+    case NavOp::Pause:
+      if (state_ == NavState::Driving || state_ == NavState::Planning) {
+        state_ = NavState::Paused;
+        emit(EventLevel::Info, t, "paused");
+      }
+      return;
+    case NavOp::Resume:
+      if (state_ == NavState::Paused) {
+        impl_->route.hold(pose_, t);
+        state_ = awaited_plan_ != 0         ? NavState::Planning
+                 : impl_->route.count() > 0 ? NavState::Driving
+                                            : NavState::Planning;
+        if (state_ == NavState::Planning && awaited_plan_ == 0) request_plan(t);
+        emit(EventLevel::Info, t, "resumed");
+      }
+      return;
+    case NavOp::Estop:
+      estop_ = true;
+      estop_reason_ = cmd.reason;
+      emit(EventLevel::Warn, t, "emergency stop: %s", cmd.reason.c_str());
+      finish_goal(GoalResult::Cancelled, t, "emergency stop");
+      halt(NavState::EStop);
+      return;
+    case NavOp::Release:
+      if (estop_) {
+        estop_ = false;
+        estop_reason_.assign("");
+        emit(EventLevel::Info, t, "emergency stop released");
+        halt(NavState::Idle);
+      }
+      return;
+    case NavOp::SetInitialPose:
+      initial_pose_pending_ = true;
+      initial_pose_ = cmd.pose;
+      return;
+    case NavOp::MapChanged:
+      if (state_ == NavState::Driving || state_ == NavState::Planning ||
+          state_ == NavState::Paused) {
+        emit(EventLevel::Info, t, "roadmap changed: re-planning");
+        request_plan(t);
+      }
+      return;
+  }
+}
+
+void Navigator::on_plan_outcome(const PlanOutcome& outcome, double t) {
+  if (outcome.id != awaited_plan_ || awaited_plan_ == 0) return;
+  awaited_plan_ = 0;
+  if (outcome.status != PlanOutcomeStatus::Ok) {
+    finish_goal(GoalResult::Failed, t, outcome.message.c_str());
+    return;
+  }
+  route_count_ = outcome.count;
+  std::copy(outcome.waypoints.begin(), outcome.waypoints.begin() + outcome.count, route_.begin());
+  impl_->route.reset(route_.data(), route_count_, pose_, t, kMaxRouteLeg);
+  if (impl_->recovery.phase() == RecoveryPhase::Replanning) {
+    // Out of the deadlock: forget the avoidance mode and tangent side that led into it, and
+    // face the new route before driving it.
+    impl_->controller.reset();
+    impl_->recovery.route_ready(impl_->route, pose_, t);
+  }
+  if (state_ == NavState::Planning) state_ = NavState::Driving;
+}
+
+Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware::LaserScan* scan,
+                       TelemetryFrame* frame) {
+  const controller::ControllerParams& cp = params_.controller;
+  Twist2 command{};
+
+  // Localisation: odometry composed with the operator's initial pose.
+  const bool base_ok =
+      (base.link == hardware::LinkState::Ok || base.link == hardware::LinkState::Degraded) &&
+      finite(base.odom_pose) && finite(base.velocity) &&
+      t - base.stamp <= config_.base_state_timeout;
+  if (base_ok) {
+    if (initial_pose_pending_) {
+      map_from_odom_ = compose(initial_pose_, inverse(base.odom_pose));
+      initial_pose_pending_ = false;
+      have_last_pose_ = false;
+    }
+    pose_ = compose(map_from_odom_, base.odom_pose);
+    if (base_lost_reported_) emit(EventLevel::Info, t, "base link restored");
+    base_lost_reported_ = false;
+  } else if (!base_lost_reported_) {
+    emit(EventLevel::Error, t, "base link %s: robot stopped", hardware::to_string(base.link));
+    base_lost_reported_ = true;
+  }
+
+  // The laser must be fresh: a scan older than a few laser periods means a blind robot.
+  bool scan_ok = scan != nullptr && scan->scan_period > 0.0 && std::isfinite(scan->stamp);
+  if (scan_ok) {
+    const double age = t - (scan->stamp + scan->scan_period);
+    scan_ok = age <= config_.stale_scan_periods * scan->scan_period;
+  }
+  if (scan_ok) {
+    if (stale_reported_) emit(EventLevel::Info, t, "laser scans are arriving again");
+    stale_reported_ = false;
+  } else if (!stale_reported_ && (state_ == NavState::Driving || scan != nullptr)) {
+    emit(EventLevel::Error, t,
+         scan == nullptr ? "no laser scan yet: robot stopped"
+                         : "laser scan is stale: robot stopped");
+    stale_reported_ = true;
+  }
+
+  impl_->obstacles = {};
+  controller::ScanView view;
+  if (scan_ok) {
+    view.ranges = {scan->ranges.data(), scan->ranges.size()};
+    view.angle_min = scan->angle_min;
+    view.angle_increment = scan->angle_increment;
+    view.range_min = scan->range_min;
+    view.range_max = scan->range_max;
+    view.sensor_pose = config_.laser_mount;
+    impl_->obstacles = controller::extract_obstacles(view, extraction(cp), &impl_->row_beams);
+  }
+  if (scan_ok && base_ok && cp.track_obstacles != 0) {
+    // Moving obstacles get their velocity. The tracker needs base_link in odom when the scan
+    // was taken: odometry is newer (or older) by base.stamp - scan->stamp, same host clock.
+    const Pose2 at_scan =
+        controller::extrapolate_pose(base.odom_pose, base.velocity, scan->stamp - base.stamp);
+    impl_->tracker.update(view, at_scan, scan->stamp);  // a repeated scan changes nothing
+    impl_->tracker.annotate(impl_->obstacles, impl_->row_beams);
+  } else {
+    impl_->tracker.reset();  // no stale velocities once scans or odometry come back
+  }
+
+  controller::ControlOutput& out = impl_->last_output;
+  out = controller::ControlOutput{};
+  out.min_clearance = INFINITY;
+  if (state_ == NavState::Driving && base_ok && scan_ok && !estop_) {
+    RouteProgress& route = impl_->route;
+    StallRecovery& recovery = impl_->recovery;
+    route.update(pose_, cp.waypoint_pass_radius);
+    controller::ControlInput in;
+    in.pose = pose_;
+    in.velocity = base.velocity;
+    in.goal = route.target();
+    in.final_goal = route.final_target();
+    in.obstacles = impl_->obstacles;
+    const bool turning = recovery.turning();
+    if (turning) {
+      // Recovery turn: the controller's own in-place turn (goal = here, with the route's
+      // heading): v is its brake command, omega within the rate and acceleration limits, and a
+      // disc turning in place moves no point of its footprint, so every barrier holds.
+      in.goal = {pose_.x, pose_.y, recovery.heading(pose_)};
+      in.final_goal = true;
+    }
+    out = impl_->controller.step(in);
+    command = out.command;
+    switch (out.status) {
+      case controller::ControlStatus::Ok:
+      case controller::ControlStatus::GoalReached:
+        // Re-armed only after a quiet spell: at a barrier the braking bound flips between
+        // feasible and not every few cycles, and one event per flip floods the operator.
+        if (t - impl_->last_control_fault > kControlFaultRearm) {
+          impl_->control_fault_reported = false;
+        }
+        break;
+      default:
+        impl_->last_control_fault = t;
+        if (!impl_->control_fault_reported) {
+          if (out.status == controller::ControlStatus::Infeasible &&
+              out.qp_status == controller::QpStatus::InvalidInput) {
+            emit(EventLevel::Warn, t,
+                 "controller Infeasible (no reachable speed keeps the braking distance): braking");
+          } else {
+            emit(EventLevel::Warn, t, "controller %s (QP %s): braking",
+                 controller::to_string(out.status), controller::to_string(out.qp_status));
+          }
+          impl_->control_fault_reported = true;
+        }
+        break;
+    }
+    if (!finite(command)) {
+      command = {};
+      emit(EventLevel::Error, t, "controller produced a non-finite command: robot stopped");
+    }
+    if (turning) {
+      route.hold(pose_, t);
+      const bool aligned = out.status == controller::ControlStatus::GoalReached;
+      if (recovery.advance(pose_, base.velocity.v, aligned, t)) {
+        impl_->controller.reset();
+        emit(recovery.timed_out() ? EventLevel::Warn : EventLevel::Info, t,
+             recovery.timed_out() ? "recovery %d: turn not finished in time: resuming the route"
+                                  : "recovery %d: facing the new route: resuming",
+             recovery.attempts());
+      }
+    } else if (out.status == controller::ControlStatus::GoalReached && route.final_target()) {
+      command = {};
+      finish_goal(GoalResult::Reached, t, "");
+    } else if (out.aligning) {
+      route.hold(pose_, t);
+    } else if (route.stuck(pose_, t, cp.stuck_min_progress, cp.stuck_timeout)) {
+      command = {};
+      if (recovery.begin(pose_, t)) {
+        ++recoveries_;
+        ++goals_[static_cast<std::size_t>(mission_index_)].recoveries;
+        emit(EventLevel::Warn, t,
+             "no progress for %.1f s at (%.2f, %.2f): recovery %d of %d (re-plan from here, "
+             "turn toward the route)",
+             cp.stuck_timeout, pose_.x, pose_.y, recovery.attempts(), recovery.max_attempts());
+        request_plan(t);
+      } else {
+        char why[96];
+        std::snprintf(why, sizeof why,
+                      "stuck: no progress after %d recoveries (re-plan and turn in place)",
+                      recovery.max_attempts());
+        finish_goal(GoalResult::Failed, t, why);
+      }
+    }
+  } else if (state_ == NavState::Paused) {
+    impl_->route.hold(pose_, t);
+  }
+  last_command_ = command;
+
+  // Mission bookkeeping for the report.
+  if (goal_count_ > 0 && base_ok) {
+    GoalRecord& g = goals_[static_cast<std::size_t>(mission_index_)];
+    if (g.result == GoalResult::Active) {
+      if (have_last_pose_)
+        g.path_length += std::hypot(pose_.x - last_pose_.x, pose_.y - last_pose_.y);
+      if (out.min_clearance < g.min_clearance) g.min_clearance = out.min_clearance;
+      if (out.min_clearance < cp.z_safe - kViolationTolerance) ++g.violations;
+    }
+  }
+  last_pose_ = pose_;
+  have_last_pose_ = base_ok;
+
+  // Telemetry.
+  TelemetryFrame& f = *frame;
+  f.pose = pose_;
+  f.velocity = base.velocity;
+  f.command = command;
+  f.nav = estop_ ? NavState::EStop : state_;
+  f.mode_z2 = impl_->controller.mode() == controller::SteeringMode::Avoid;
+  f.qp_status = controller::to_string(out.qp_status);
+  f.control_status = controller::to_string(out.status);
+  f.qp_solve_us = out.solve_time_us;
+  f.V1 = out.V1;
+  f.min_clearance = out.min_clearance;
+  f.z_safe = cp.z_safe;
+  f.robot_radius = cp.robot_radius;
+  f.obstacle_count = std::min(impl_->obstacles.size, kMaxTelemetryObstacles);
+  const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);  // base_link -> map axes
+  for (int i = 0; i < f.obstacle_count; ++i) {
+    const auto& o = impl_->obstacles.items[static_cast<std::size_t>(i)];
+    const Pose2 m = compose(pose_, Pose2{o.x, o.y, 0.0});
+    f.obstacles[static_cast<std::size_t>(i)] = {m.x, m.y, o.radius, c * o.vx - s * o.vy,
+                                                s * o.vx + c * o.vy};
+  }
+  if (scan != nullptr && scan->sequence + 1 != last_scan_seq_) {
+    last_scan_seq_ = scan->sequence + 1;
+    f.scan_seq = last_scan_seq_;
+    f.scan_angle_min = scan->angle_min;
+    f.scan_angle_increment = scan->angle_increment;
+    f.scan_range_max = scan->range_max;
+    f.laser_pose = compose(pose_, config_.laser_mount);
+    f.beam_count = static_cast<int>(std::min<std::size_t>(scan->ranges.size(), kMaxTelemetryBeams));
+    std::copy(scan->ranges.begin(), scan->ranges.begin() + f.beam_count, f.ranges.begin());
+  }
+  const bool active = goal_count_ > 0 &&
+                      goals_[static_cast<std::size_t>(mission_index_)].result == GoalResult::Active;
+  f.has_goal = active;
+  if (active) f.goal = goals_[static_cast<std::size_t>(mission_index_)].goal;
+  f.route_count = route_count_;
+  std::copy(route_.begin(), route_.begin() + route_count_, f.route.begin());
+  f.mission_index = mission_index_;
+  f.mission_count = goal_count_;
+  f.estop = estop_;
+  f.estop_reason = estop_reason_;
+  return command;
+}
+
+}  // namespace safenav::server

@@ -1,0 +1,124 @@
+#pragma once
+// The robot's navigation state machine: goals and missions, routes from the planner, the
+// route follower + CLF-CBF-QP controller, the emergency stop, and every reason to stop (stale
+// laser, lost base link, QP failure, non-finite values). A plain class stepped with explicit
+// time and no threads inside: the control loop steps it against the steady clock, the offline
+// mission runner and the tests against simulated time. step() does not allocate.
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "controller/pose.hpp"
+#include "hardware/mobile_base.hpp"
+#include "hardware/range_scanner.hpp"
+#include "server/nav/nav_types.hpp"
+#include "server/nav/route_progress.hpp"
+#include "server/params/server_params.hpp"
+#include "server/protocol/telemetry.hpp"
+
+namespace safenav::server {
+
+struct NavigatorConfig {
+  Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};  ///< laser frame in base_link
+  double stale_scan_periods{2.0};  ///< scans older than this many laser periods stop the robot
+  double base_state_timeout{0.3};  ///< [s] base state older than this stops the robot
+  /// Stall recovery (re-plan from here, turn in place toward the route, resume); its
+  /// max_attempts consecutive recoveries at one place, then the goal fails.
+  RecoveryConfig recovery{};
+};
+
+/// What the controller and route follower did in the last step (for traces and diagnosis).
+struct NavDiagnostics {
+  int route_index{0};                    ///< target waypoint of the route being followed
+  bool avoiding{false};                  ///< steering mode z2 (Avoid) in the last step
+  int active_rows{0};                    ///< barrier rows active at the last QP optimum
+  double perceived_clearance{INFINITY};  ///< [m] smallest clearance the controller saw (laser)
+  RecoveryPhase recovery{RecoveryPhase::Idle};  ///< stall recovery in progress, if any
+  int recoveries{0};                            ///< recoveries of the current goal so far
+  double recovery_heading{0.0};  ///< [rad] map-frame heading the recovery turns to (Rotating)
+};
+
+class Navigator {
+ public:
+  Navigator(const ServerParams& params, NavigatorConfig config);
+  ~Navigator();
+  Navigator(const Navigator&) = delete;
+  Navigator& operator=(const Navigator&) = delete;
+
+  /// Applies one command at time t [s].
+  void handle(const NavCommand& cmd, double t);
+  /// Swaps in a new parameter snapshot (validated by the caller).
+  void set_params(const ServerParams& params);
+
+  /// One control cycle at time t [s]: returns the velocity to command. `scan` is the newest
+  /// scan (nullptr if none yet); both inputs are on the same clock as t. Fills *frame.
+  Twist2 step(double t, const hardware::BaseState& base, const hardware::LaserScan* scan,
+              TelemetryFrame* frame);
+
+  /// A route query to run, if one is wanted (taken once).
+  bool take_plan_request(PlanRequest* out);
+  /// The answer to a plan request; outcomes for superseded requests are ignored.
+  void on_plan_outcome(const PlanOutcome& outcome, double t);
+
+  /// The oldest undelivered event (a bounded ring: the oldest are dropped on overflow).
+  bool take_event(NavEvent* out);
+
+  NavState state() const { return state_; }
+  bool estop_engaged() const { return estop_; }
+  /// The pose estimate in the map frame (odometry composed with the initial pose).
+  Pose2 pose() const { return pose_; }
+  /// The last step's controller and route state.
+  NavDiagnostics diagnostics() const;
+  /// Records of the current (or last) mission, one per goal.
+  std::span<const GoalRecord> goal_records() const;
+  int mission_index() const { return mission_index_; }
+  /// True when no goal is pending or active (mission finished, failed or cancelled).
+  bool mission_done() const;
+
+ private:
+  struct Impl;
+  void emit(EventLevel level, double t, const char* fmt, ...);
+  void start_goal(int index, double t);
+  void finish_goal(GoalResult result, double t, const char* why);
+  void request_plan(double t);
+  void halt(NavState state);
+
+  std::unique_ptr<Impl> impl_;  // controller and route follower (allocated once, here)
+  ServerParams params_;
+  NavigatorConfig config_;
+  NavState state_{NavState::Idle};
+  bool estop_{false};
+  FixedText estop_reason_;
+  Pose2 pose_;
+  Pose2 map_from_odom_;  ///< map_T_odom: pose_ = map_from_odom_ * odom
+  bool initial_pose_pending_{false};
+  Pose2 initial_pose_;
+  Twist2 last_command_;
+  Pose2 last_pose_;
+  bool have_last_pose_{false};
+
+  std::array<GoalRecord, protocol::kMaxMissionGoals> goals_{};
+  int goal_count_{0};
+  int mission_index_{0};
+  int recoveries_{0};  ///< recoveries started for the current goal (for the report)
+
+  std::uint64_t next_plan_id_{1};
+  std::uint64_t awaited_plan_{0};
+  bool plan_wanted_{false};
+  PlanRequest plan_request_;
+  int route_count_{0};
+  std::array<Pose2, kMaxTelemetryRoute> route_{};
+
+  std::array<NavEvent, 32> events_{};
+  std::size_t event_head_{0};
+  std::size_t event_count_{0};
+
+  std::uint64_t last_scan_seq_{0};
+  bool stale_reported_{false};
+  bool base_lost_reported_{false};
+};
+
+}  // namespace safenav::server

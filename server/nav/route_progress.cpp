@@ -1,0 +1,175 @@
+#include "server/nav/route_progress.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace safenav::server {
+namespace {
+double distance(double ax, double ay, double bx, double by) { return std::hypot(bx - ax, by - ay); }
+}  // namespace
+
+void RouteProgress::reset(const Pose2* waypoints, int count, const Pose2& pose, double t,
+                          double max_leg) {
+  count = std::clamp(count, 0, kMaxTelemetryRoute);
+  count_ = 0;
+  for (int i = 0; i < count; ++i) {
+    if (i > 0 && std::isfinite(max_leg) && max_leg > 0.0) {
+      const Pose2& a = waypoints[i - 1];
+      const Pose2& b = waypoints[i];
+      const double length = distance(a.x, a.y, b.x, b.y);
+      const int pieces = static_cast<int>(std::ceil(length / max_leg));
+      const double yaw = std::atan2(b.y - a.y, b.x - a.x);
+      // Room for the split points and every original waypoint still to come.
+      for (int k = 1; k < pieces && count_ + (count - i) < kMaxTelemetryRoute; ++k) {
+        const double u = static_cast<double>(k) / pieces;
+        route_[static_cast<std::size_t>(count_++)] = {a.x + u * (b.x - a.x), a.y + u * (b.y - a.y),
+                                                      yaw};
+      }
+    }
+    route_[static_cast<std::size_t>(count_++)] = waypoints[i];
+  }
+  index_ = 0;
+  best_remaining_ = remaining(pose);
+  progress_time_ = t;
+}
+
+int RouteProgress::update(const Pose2& pose, double pass_radius) {
+  while (count_ > 0 && index_ < count_ - 1) {
+    const Pose2& target = route_[static_cast<std::size_t>(index_)];
+    const Pose2& next = route_[static_cast<std::size_t>(index_ + 1)];
+    const bool near = distance(pose.x, pose.y, target.x, target.y) < pass_radius;
+    // Crossed the line through the target perpendicular to the segment toward the next one.
+    const double dx = next.x - target.x;
+    const double dy = next.y - target.y;
+    const bool passed = dx * (pose.x - target.x) + dy * (pose.y - target.y) > 0.0 &&
+                        distance(pose.x, pose.y, target.x, target.y) < 4.0 * pass_radius;
+    if (!near && !passed) break;
+    ++index_;
+  }
+  return index_;
+}
+
+double RouteProgress::remaining(const Pose2& pose) const {
+  if (count_ == 0) return 0.0;
+  const Pose2& target = route_[static_cast<std::size_t>(index_)];
+  double d = distance(pose.x, pose.y, target.x, target.y);
+  for (int i = index_; i + 1 < count_; ++i) {
+    const Pose2& a = route_[static_cast<std::size_t>(i)];
+    const Pose2& b = route_[static_cast<std::size_t>(i + 1)];
+    d += distance(a.x, a.y, b.x, b.y);
+  }
+  return d;
+}
+
+bool RouteProgress::stuck(const Pose2& pose, double t, double min_progress, double timeout) {
+  const double r = remaining(pose);
+  if (best_remaining_ - r >= min_progress) {
+    best_remaining_ = r;
+    progress_time_ = t;
+  }
+  return t - progress_time_ > timeout;
+}
+
+void RouteProgress::hold(const Pose2& pose, double t) {
+  best_remaining_ = remaining(pose);
+  progress_time_ = t;
+}
+
+const char* to_string(RecoveryPhase phase) {
+  switch (phase) {
+    case RecoveryPhase::Idle:
+      return "idle";
+    case RecoveryPhase::Replanning:
+      return "replanning";
+    case RecoveryPhase::Stopping:
+      return "stopping";
+    case RecoveryPhase::Rotating:
+      return "rotating";
+  }
+  return "idle";
+}
+
+StallRecovery::StallRecovery(RecoveryConfig config) : config_(config) {
+  auto require = [](bool ok, const char* field, double value, const char* unit, const char* rule) {
+    if (!ok) {
+      throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) + " " + unit +
+                                  " is invalid: " + rule);
+    }
+  };
+  require(config_.max_attempts >= 0, "max_attempts", config_.max_attempts, "", "must be >= 0");
+  require(std::isfinite(config_.lookahead) && config_.lookahead >= 0.0, "lookahead",
+          config_.lookahead, "m", "must be finite and >= 0");
+  require(std::isfinite(config_.stop_speed) && config_.stop_speed > 0.0, "stop_speed",
+          config_.stop_speed, "m/s", "must be finite and > 0");
+  require(std::isfinite(config_.rotate_timeout) && config_.rotate_timeout > 0.0, "rotate_timeout",
+          config_.rotate_timeout, "s", "must be finite and > 0");
+  require(std::isfinite(config_.reset_distance) && config_.reset_distance >= 0.0, "reset_distance",
+          config_.reset_distance, "m", "must be finite and >= 0");
+}
+
+void StallRecovery::reset() {
+  phase_ = RecoveryPhase::Idle;
+  attempts_ = 0;
+  have_stall_ = false;
+  timed_out_ = false;
+}
+
+bool StallRecovery::begin(const Pose2& pose, double t) {
+  (void)t;
+  // A stall far from the previous one is a new obstacle, not the same deadlock again.
+  if (have_stall_ &&
+      distance(pose.x, pose.y, stall_pose_.x, stall_pose_.y) > config_.reset_distance) {
+    attempts_ = 0;
+  }
+  have_stall_ = true;
+  stall_pose_ = pose;
+  if (attempts_ >= config_.max_attempts) {
+    phase_ = RecoveryPhase::Idle;
+    return false;
+  }
+  ++attempts_;
+  phase_ = RecoveryPhase::Replanning;
+  timed_out_ = false;
+  return true;
+}
+
+void StallRecovery::route_ready(const RouteProgress& route, const Pose2& pose, double t) {
+  if (phase_ != RecoveryPhase::Replanning || route.count() == 0) {
+    phase_ = RecoveryPhase::Idle;
+    return;
+  }
+  // The first route point beyond the look-ahead: the escape from the margin band and the
+  // start itself sit within centimetres of the robot and say nothing about the direction.
+  int i = 0;
+  while (i + 1 < route.count() &&
+         distance(pose.x, pose.y, route.at(i).x, route.at(i).y) < config_.lookahead) {
+    ++i;
+  }
+  const Pose2& w = route.at(i);
+  heading_ =
+      distance(pose.x, pose.y, w.x, w.y) > 1e-6 ? std::atan2(w.y - pose.y, w.x - pose.x) : w.yaw;
+  phase_ = RecoveryPhase::Stopping;
+  turn_start_ = t;
+}
+
+bool StallRecovery::advance(const Pose2& pose, double speed, bool aligned, double t) {
+  (void)pose;
+  if (!turning()) return false;
+  if (t - turn_start_ > config_.rotate_timeout) {
+    timed_out_ = true;
+    phase_ = RecoveryPhase::Idle;
+    return true;
+  }
+  if (phase_ == RecoveryPhase::Stopping) {
+    if (std::abs(speed) < config_.stop_speed) phase_ = RecoveryPhase::Rotating;
+    return false;
+  }
+  if (aligned) {
+    phase_ = RecoveryPhase::Idle;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace safenav::server

@@ -1,0 +1,317 @@
+#include "server/protocol/command.hpp"
+
+#include <cmath>
+#include <initializer_list>
+
+#include "server/params/format_number.hpp"
+
+namespace safenav::server {
+namespace {
+
+using nlohmann::json;
+using protocol::ErrorCode;
+
+struct OpName {
+  std::string_view name;
+  Op op;
+};
+
+constexpr OpName kOps[] = {
+    {protocol::op::kGoal, Op::Goal},
+    {protocol::op::kMission, Op::Mission},
+    {protocol::op::kCancel, Op::Cancel},
+    {protocol::op::kPause, Op::Pause},
+    {protocol::op::kResume, Op::Resume},
+    {protocol::op::kEstop, Op::Estop},
+    {protocol::op::kRelease, Op::Release},
+    {protocol::op::kSetParams, Op::SetParams},
+    {protocol::op::kGetParams, Op::GetParams},
+    {protocol::op::kLoadMap, Op::LoadMap},
+    {protocol::op::kSetInitialPose, Op::SetInitialPose},
+    {protocol::op::kSubscribe, Op::Subscribe},
+    {protocol::op::kAuth, Op::Auth},
+    {protocol::op::kHeartbeat, Op::Heartbeat},
+    {protocol::op::kLeaseAcquire, Op::LeaseAcquire},
+    {protocol::op::kLeaseRelease, Op::LeaseRelease},
+    {protocol::op::kLeaseHandover, Op::LeaseHandover},
+    {protocol::op::kLeaseAccept, Op::LeaseAccept},
+    {protocol::op::kLeaseDecline, Op::LeaseDecline},
+    {protocol::op::kLeaseRequest, Op::LeaseRequest},
+};
+
+CommandError error(ErrorCode code, std::string message, const json& id = nullptr,
+                   std::string op = {}) {
+  return CommandError{code, std::move(message), id, std::move(op)};
+}
+
+std::string shorten(std::string s) {
+  constexpr std::size_t kMax = 48;
+  if (s.size() > kMax) s = s.substr(0, kMax) + "...";
+  return s;
+}
+
+// Refuses keys the op does not define: a typo ("pos") must not silently become a default.
+bool only_keys(const json& object, std::initializer_list<std::string_view> allowed,
+               std::string* bad) {
+  for (const auto& item : object.items()) {
+    bool known = false;
+    for (auto key : allowed) known = known || item.key() == key;
+    if (!known) {
+      *bad = item.key();
+      return false;
+    }
+  }
+  return true;
+}
+
+bool read_number(const json& object, std::string_view field, std::string_view prefix, double* out,
+                 std::string* message) {
+  const auto it = object.find(std::string(field));
+  const std::string name = std::string(prefix) + std::string(field);
+  if (it == object.end()) {
+    *message = name + " is missing";
+    return false;
+  }
+  if (!it->is_number()) {
+    *message = name + " must be a number, got " + shorten(it->dump());
+    return false;
+  }
+  const double v = it->get<double>();
+  if (!std::isfinite(v)) {
+    *message = name + " must be finite";
+    return false;
+  }
+  *out = v;
+  return true;
+}
+
+}  // namespace
+
+std::string_view to_string(Op op) {
+  for (const auto& entry : kOps) {
+    if (entry.op == op) return entry.name;
+  }
+  return "unknown";
+}
+
+bool is_session_op(Op op) {
+  switch (op) {
+    case Op::Auth:
+    case Op::Heartbeat:
+    case Op::LeaseAcquire:
+    case Op::LeaseRelease:
+    case Op::LeaseHandover:
+    case Op::LeaseAccept:
+    case Op::LeaseDecline:
+    case Op::LeaseRequest:
+      return true;
+    default:
+      return false;
+  }
+}
+
+bool parse_pose(const json& value, std::string_view field, Pose2* pose, std::string* message) {
+  const std::string prefix = std::string(field) + ".";
+  if (!value.is_object()) {
+    *message = std::string(field) + " must be an object {\"x\",\"y\",\"yaw\"}";
+    return false;
+  }
+  std::string bad;
+  if (!only_keys(value, {"x", "y", "yaw"}, &bad)) {
+    *message = prefix + shorten(bad) + " is not a pose field (x, y, yaw)";
+    return false;
+  }
+  Pose2 p;
+  if (!read_number(value, "x", prefix, &p.x, message) ||
+      !read_number(value, "y", prefix, &p.y, message) ||
+      !read_number(value, "yaw", prefix, &p.yaw, message)) {
+    return false;
+  }
+  for (auto [name, v] : {std::pair{"x", p.x}, std::pair{"y", p.y}}) {
+    if (std::abs(v) > protocol::kMaxCoordinate) {
+      *message = prefix + name + " = " + format_number(v) + " m is invalid: must be within +-" +
+                 std::to_string(static_cast<int>(protocol::kMaxCoordinate)) + " m";
+      return false;
+    }
+  }
+  p.yaw = wrap_angle(p.yaw);
+  *pose = p;
+  return true;
+}
+
+ParseResult parse_command(std::string_view text) {
+  if (text.size() > protocol::kMaxClientMessageBytes) {
+    return error(ErrorCode::TooLarge, "message of " + std::to_string(text.size()) +
+                                          " bytes is too large: limit is " +
+                                          std::to_string(protocol::kMaxClientMessageBytes));
+  }
+  json message = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (message.is_discarded()) {
+    return error(ErrorCode::MalformedJson, "message is not valid JSON");
+  }
+  return parse_command_json(message);
+}
+
+ParseResult parse_command_json(const json& message) {
+  if (!message.is_object()) {
+    return error(ErrorCode::MalformedJson, "message must be a JSON object with an \"op\"");
+  }
+  json id = nullptr;
+  if (const auto it = message.find("id"); it != message.end()) {
+    if (!it->is_number() && !it->is_string()) {
+      return error(ErrorCode::InvalidField, "id must be a number or a string");
+    }
+    if (it->is_string() && it->get_ref<const std::string&>().size() > 64) {
+      return error(ErrorCode::InvalidField, "id must be at most 64 characters");
+    }
+    if (it->is_number_float() && !std::isfinite(it->get<double>())) {
+      return error(ErrorCode::InvalidField, "id must be finite");
+    }
+    id = *it;
+  }
+  const auto op_it = message.find("op");
+  if (op_it == message.end()) return error(ErrorCode::InvalidField, "op is missing", id);
+  if (!op_it->is_string()) return error(ErrorCode::InvalidField, "op must be a string", id);
+  const std::string& op_name = op_it->get_ref<const std::string&>();
+  const OpName* found = nullptr;
+  for (const auto& entry : kOps) {
+    if (entry.name == op_name) found = &entry;
+  }
+  if (found == nullptr) {
+    return error(ErrorCode::UnknownOp, "unknown op '" + shorten(op_name) + "'", id,
+                 shorten(op_name));
+  }
+
+  Command cmd;
+  cmd.op = found->op;
+  cmd.id = id;
+  const std::string op(found->name);
+  auto invalid = [&](std::string why) { return error(ErrorCode::InvalidField, why, id, op); };
+  std::string bad;
+  auto check_keys = [&](std::initializer_list<std::string_view> extra) {
+    for (const auto& item : message.items()) {
+      if (item.key() == "op" || item.key() == "id") continue;
+      bool known = false;
+      for (auto key : extra) known = known || item.key() == key;
+      if (!known) {
+        bad = item.key();
+        return false;
+      }
+    }
+    return true;
+  };
+  std::string why;
+
+  switch (cmd.op) {
+    case Op::Goal:
+    case Op::SetInitialPose: {
+      if (!check_keys({"pose"})) return invalid("unknown field '" + shorten(bad) + "'");
+      const auto it = message.find("pose");
+      if (it == message.end()) return invalid("pose is missing");
+      if (!parse_pose(*it, "pose", &cmd.pose, &why)) return invalid(why);
+      break;
+    }
+    case Op::Mission: {
+      if (!check_keys({"goals"})) return invalid("unknown field '" + shorten(bad) + "'");
+      const auto it = message.find("goals");
+      if (it == message.end()) return invalid("goals is missing");
+      if (!it->is_array() || it->empty())
+        return invalid("goals must be a non-empty array of poses");
+      if (it->size() > protocol::kMaxMissionGoals) {
+        return invalid("goals has " + std::to_string(it->size()) + " entries: at most " +
+                       std::to_string(protocol::kMaxMissionGoals) + " allowed");
+      }
+      for (std::size_t i = 0; i < it->size(); ++i) {
+        Pose2 p;
+        if (!parse_pose((*it)[i], "goals[" + std::to_string(i) + "]", &p, &why)) {
+          return invalid(why);
+        }
+        cmd.goals.push_back(p);
+      }
+      break;
+    }
+    case Op::Estop: {
+      if (!check_keys({"reason"})) return invalid("unknown field '" + shorten(bad) + "'");
+      if (const auto it = message.find("reason"); it != message.end()) {
+        if (!it->is_string()) return invalid("reason must be a string");
+        cmd.reason = it->get<std::string>();
+        if (cmd.reason.size() > protocol::kMaxReasonLength) {
+          return invalid("reason is " + std::to_string(cmd.reason.size()) +
+                         " characters: at most " + std::to_string(protocol::kMaxReasonLength));
+        }
+      }
+      if (cmd.reason.empty()) cmd.reason = "operator";
+      break;
+    }
+    case Op::SetParams: {
+      if (!check_keys({"values"})) return invalid("unknown field '" + shorten(bad) + "'");
+      const auto it = message.find("values");
+      if (it == message.end()) return invalid("values is missing");
+      if (!it->is_object() || it->empty()) {
+        return invalid("values must be a non-empty object {name: number}");
+      }
+      cmd.values = *it;
+      break;
+    }
+    case Op::LoadMap: {
+      if (!check_keys({"path"})) return invalid("unknown field '" + shorten(bad) + "'");
+      const auto it = message.find("path");
+      if (it == message.end()) return invalid("path is missing");
+      if (!it->is_string() || it->get_ref<const std::string&>().empty()) {
+        return invalid("path must be a non-empty string");
+      }
+      cmd.path = it->get<std::string>();
+      if (cmd.path.size() > protocol::kMaxPathLength) return invalid("path is too long");
+      if (cmd.path.find('\0') != std::string::npos) return invalid("path contains a NUL");
+      break;
+    }
+    case Op::Subscribe: {
+      if (!check_keys({"rate_hz"})) return invalid("unknown field '" + shorten(bad) + "'");
+      if (!read_number(message, "rate_hz", "", &cmd.rate_hz, &why)) return invalid(why);
+      if (cmd.rate_hz < protocol::kMinRateHz || cmd.rate_hz > protocol::kMaxRateHz) {
+        return invalid("rate_hz = " + format_number(cmd.rate_hz) + " Hz is invalid: must be in [" +
+                       std::to_string(static_cast<int>(protocol::kMinRateHz)) + ", " +
+                       std::to_string(static_cast<int>(protocol::kMaxRateHz)) + "]");
+      }
+      break;
+    }
+    case Op::Auth: {
+      if (!check_keys({"token"})) return invalid("unknown field '" + shorten(bad) + "'");
+      const auto it = message.find("token");
+      if (it == message.end()) return invalid("token is missing");
+      if (!it->is_string() || it->get_ref<const std::string&>().empty()) {
+        return invalid("token must be a non-empty string");
+      }
+      cmd.token = it->get<std::string>();
+      if (cmd.token.size() > protocol::kMaxTokenLength) return invalid("token is too long");
+      break;
+    }
+    case Op::LeaseHandover: {
+      if (!check_keys({"to"})) return invalid("unknown field '" + shorten(bad) + "'");
+      const auto it = message.find("to");
+      if (it == message.end()) return invalid("to is missing (the receiving session id)");
+      if (!it->is_string() || it->get_ref<const std::string&>().empty()) {
+        return invalid("to must be a non-empty session id string");
+      }
+      cmd.target = it->get<std::string>();
+      if (cmd.target.size() > protocol::kMaxSessionIdLength) return invalid("to is too long");
+      break;
+    }
+    case Op::Heartbeat:
+    case Op::LeaseAcquire:
+    case Op::LeaseRelease:
+    case Op::LeaseAccept:
+    case Op::LeaseDecline:
+    case Op::LeaseRequest:
+    case Op::Cancel:
+    case Op::Pause:
+    case Op::Resume:
+    case Op::Release:
+    case Op::GetParams:
+      if (!check_keys({})) return invalid("unknown field '" + shorten(bad) + "'");
+      break;
+  }
+  return cmd;
+}
+
+}  // namespace safenav::server

@@ -1,0 +1,81 @@
+#pragma once
+// Parsing and validation of client commands (API v1): a pure function from the text of one
+// WebSocket message (or an HTTP body mapped to it) to either a typed command or the error
+// returned to that client. It never throws and never touches server state (fuzz target
+// `api_command`).
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "controller/pose.hpp"
+#include "server/protocol/protocol.hpp"
+
+namespace safenav::server {
+
+enum class Op {
+  Goal,
+  Mission,
+  Cancel,
+  Pause,
+  Resume,
+  Estop,
+  Release,
+  SetParams,
+  GetParams,
+  LoadMap,
+  SetInitialPose,
+  Subscribe,
+  Auth,           ///< present a token (server/security/)
+  Heartbeat,      ///< "I am still here": renews the control lease of its holder
+  LeaseAcquire,   ///< take the control lease
+  LeaseRelease,   ///< give it up (the robot stops: nobody is in control)
+  LeaseHandover,  ///< offer it to session `target`
+  LeaseAccept,    ///< accept an offer
+  LeaseDecline,   ///< decline an offer (or, by the holder, a request; by the requester: withdraw)
+  LeaseRequest,   ///< ask the holder for control (the holder answers with a handover)
+};
+
+/// True for the ops the network front end handles with the access controller itself (they
+/// never reach the control loop).
+bool is_session_op(Op op);
+
+std::string_view to_string(Op op);
+
+/// A syntactically valid command. Only the fields of its op are meaningful.
+struct Command {
+  Op op{Op::Cancel};
+  nlohmann::json id;         ///< null if the client sent none; echoed in the reply
+  Pose2 pose;                ///< goal, set_initial_pose [m, rad], yaw wrapped to (-pi, pi]
+  std::vector<Pose2> goals;  ///< mission, 1..kMaxMissionGoals
+  std::string reason;        ///< estop, at most kMaxReasonLength characters
+  nlohmann::json values;     ///< set_params: an object (checked against the table later)
+  std::string path;          ///< load_map
+  std::string token;         ///< auth (never logged)
+  std::string target;        ///< lease_handover: the receiving session id
+  double rate_hz{protocol::kDefaultRateHz};  ///< subscribe, kMinRateHz..kMaxRateHz
+};
+
+/// Why a message was refused; `id` and `op` are echoed when they could be read.
+struct CommandError {
+  protocol::ErrorCode code{protocol::ErrorCode::MalformedJson};
+  std::string message;
+  nlohmann::json id;
+  std::string op;
+};
+
+using ParseResult = std::variant<Command, CommandError>;
+
+/// Parses one client message. Sizes beyond kMaxClientMessageBytes are refused unread.
+ParseResult parse_command(std::string_view text);
+
+/// Parses an already decoded JSON value (used by the HTTP API after mapping its routes).
+ParseResult parse_command_json(const nlohmann::json& message);
+
+/// Reads a pose object {"x","y","yaw"}; on failure returns false and a message naming the field.
+bool parse_pose(const nlohmann::json& value, std::string_view field, Pose2* pose,
+                std::string* error);
+
+}  // namespace safenav::server
