@@ -66,9 +66,11 @@ include_directories(${CMAKE_SOURCE_DIR})
 
 enable_testing()
 
-# Dependencies point one way: controller <- maps <- hardware <- server.
+# Dependencies point one way: controller <- maps <- hardware <- server; localization uses
+# controller and maps, and server uses it.
 add_subdirectory(controller)
 add_subdirectory(maps)
+add_subdirectory(localization)
 add_subdirectory(hardware)
 add_subdirectory(server)
 add_subdirectory(tests)
