@@ -17,7 +17,7 @@ struct LocalizationParams {
   /// [-] exponent of each particle's scan likelihood, (0, 1]: 1 = beams independent. Beams of a
   /// scan are not independent (map detail, glass, people), and with 1 the filter collapses
   /// onto one particle after a single scan; below 1 it keeps neighbouring hypotheses.
-  double likelihood_exponent{0.25};
+  double likelihood_exponent{0.5};
   /// [m] an endpoint this close to a surface counts as agreeing with the map (confidence)
   double inlier_distance{0.15};
 

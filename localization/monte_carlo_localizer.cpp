@@ -185,23 +185,28 @@ bool MonteCarloLocalizer::update(const Pose2& odom_pose, const controller::ScanV
       grid_y_[b] = beam_y_[b] * inv_res;
     }
     double best = -std::numeric_limits<double>::infinity();
-    double fit = 0.0;
     for (std::size_t i = 0; i < count_; ++i) {
       const double ll = scan_log_likelihood(particles_[i], beams);
-      // Scan fit: the prior-weighted geometric mean of the beam likelihoods (independent of
-      // the number of beams), what the recovery averages compare.
-      fit += weights_[i] * std::exp(ll / beams);
-      // Tempered log posterior weight; weights_ are normalised and > 0.
-      log_likelihood_[i] =
-          std::log(std::max(weights_[i], 1e-300)) + params_.likelihood_exponent * ll;
-      best = std::max(best, log_likelihood_[i]);
+      // Tempered log posterior weight (weights_ are normalised); the per-beam mean log
+      // likelihood is kept for the scan fit.
+      weights_[i] = std::log(std::max(weights_[i], 1e-300)) + params_.likelihood_exponent * ll;
+      log_likelihood_[i] = ll / beams;
+      best = std::max(best, weights_[i]);
     }
     double total = 0.0;
     for (std::size_t i = 0; i < count_; ++i) {
-      weights_[i] = std::exp(log_likelihood_[i] - best);
+      weights_[i] = std::exp(weights_[i] - best);
       total += weights_[i];
     }
-    for (std::size_t i = 0; i < count_; ++i) weights_[i] /= total;
+    // Scan fit: the geometric-mean beam likelihood (independent of the number of beams) under
+    // the *posterior* weights. Under the prior ones (the book's w_avg) the random particles of
+    // the last recovery drag the average down, which asks for more random particles: a loop
+    // that kept half the particles random while tracking perfectly.
+    double fit = 0.0;
+    for (std::size_t i = 0; i < count_; ++i) {
+      weights_[i] /= total;
+      fit += weights_[i] * std::exp(log_likelihood_[i]);
+    }
     // 3. Recovery averages (Probabilistic Robotics table 8.3), seeded by the first scan.
     estimate_.scan_fit = fit;
     if (estimate_.updates == 1 || estimate_.fit_slow <= 0.0) {
