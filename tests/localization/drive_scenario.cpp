@@ -83,9 +83,12 @@ const Pose2& OdometrySimulator::advance(const Pose2& before, const Pose2& after)
   return odom_;
 }
 
-std::vector<Pose2> plan_tour(const maps::OccupancyMap& map, double length, std::uint64_t seed,
-                             std::optional<Pose2> start) {
-  const maps::RoadmapPlanner planner(map, tour_planner_config(seed));
+namespace {
+
+std::vector<Pose2> tour_with(const maps::OccupancyMap& map, const maps::PlannerConfig& config,
+                             double length, double min_leg, std::uint64_t seed,
+                             std::optional<Pose2> start, double* driven) {
+  const maps::RoadmapPlanner planner(map, config);
   maps::Xoshiro256pp rng(seed * 7919 + 3);
   const maps::GridFrame& f = map.frame();
   auto random_valid = [&]() -> std::optional<Pose2> {
@@ -96,20 +99,39 @@ std::vector<Pose2> plan_tour(const maps::OccupancyMap& map, double length, std::
     }
     return std::nullopt;
   };
+  *driven = 0.0;
   std::optional<Pose2> current = start ? start : random_valid();
   if (!current) return {};
   std::vector<Pose2> tour{*current};
-  double driven = 0.0;
-  for (int goal = 0; goal < 200 && driven < length; ++goal) {
+  for (int goal = 0; goal < 400 && *driven < length; ++goal) {
     const std::optional<Pose2> next = random_valid();
     if (!next) break;
     const maps::PlanResult r = planner.plan(*current, *next);
-    if (r.status != maps::PlanStatus::Exact || r.waypoints.size() < 2 || r.length < 3.0) continue;
+    if (r.status != maps::PlanStatus::Exact || r.waypoints.size() < 2 || r.length < min_leg)
+      continue;
     tour.insert(tour.end(), r.waypoints.begin() + 1, r.waypoints.end());
-    driven += r.length;
+    *driven += r.length;
     current = r.waypoints.back();
   }
   return tour;
+}
+
+}  // namespace
+
+std::vector<Pose2> plan_tour(const maps::OccupancyMap& map, double length, std::uint64_t seed,
+                             std::optional<Pose2> start) {
+  double driven = 0.0;
+  std::vector<Pose2> tour =
+      tour_with(map, tour_planner_config(seed), length, 3.0, seed, start, &driven);
+  if (driven >= 0.5 * length) return tour;
+  // Maps drawn for a TurtleBot leave the RMP 200 (0.55 m route clearance) little or no room:
+  // tour them with a TurtleBot-sized disc (0.2 m + 0.05 m) and legs from 1 m.
+  maps::PlannerConfig small = tour_planner_config(seed);
+  small.robot_radius = 0.2;
+  small.z_safe = 0.05;
+  double small_driven = 0.0;
+  std::vector<Pose2> small_tour = tour_with(map, small, length, 1.0, seed, start, &small_driven);
+  return small_driven > driven ? small_tour : tour;
 }
 
 std::optional<Pose2> point_at_distance(const maps::OccupancyMap& map, const Pose2& from,

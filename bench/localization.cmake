@@ -1,0 +1,7 @@
+# Localization benchmarks (included by bench/CMakeLists.txt): one filter update (1081-beam scan,
+# 2000 particles), the global spread's first update, and tracking accuracy on every test map
+# against pure odometry. Figures in docs/localization.md.
+add_executable(bench_localization ${CMAKE_CURRENT_LIST_DIR}/bench_localization.cpp)
+target_link_libraries(bench_localization PRIVATE safenav_localization_scenario
+                      benchmark::benchmark)
+target_compile_definitions(bench_localization PRIVATE SAFENAV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
