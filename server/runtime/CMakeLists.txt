@@ -4,8 +4,9 @@ add_library(safenav_runtime STATIC
   runtime_config.cpp
   devices.cpp
   runtime.cpp
+  localization_worker.cpp
 )
 target_link_libraries(safenav_runtime
-  PUBLIC safenav_nav safenav_hardware safenav_security safenav_logging
+  PUBLIC safenav_nav safenav_localization safenav_hardware safenav_security safenav_logging
          nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE yaml-cpp)

@@ -1,0 +1,10 @@
+# The localization thread (server/runtime/localization_worker): fed like the control loop would
+# feed it, on the depot. Included by tests/server/CMakeLists.txt.
+if(TARGET safenav_runtime AND TARGET safenav_localization_scenario)
+  add_executable(server_localization_worker_test
+    ${CMAKE_CURRENT_SOURCE_DIR}/localization_worker_test.cpp)
+  target_link_libraries(server_localization_worker_test PRIVATE safenav_runtime
+                        safenav_localization_scenario GTest::gtest_main)
+  gtest_discover_tests(server_localization_worker_test
+                       PROPERTIES LABELS "server;localization" DISCOVERY_TIMEOUT 60)
+endif()
