@@ -12,6 +12,10 @@
 //     max position [cm] and heading [deg] errors of the localized pose and of pure odometry,
 //     the CPU per second of driving [ms/s] and the median update [ms]. Time column: wall time
 //     of the whole run (read the counters).
+//   build/release/bench/bench_localization --benchmark_filter=GlobalLocalization [--maps_dir=DIR]
+//     10 trials per map (seeds 1..10, a 40 s tour each) from the uniform spread: success_pct =
+//     share within 15 cm / 5 deg for good within 20 s of driving; median_s; first_update_ms =
+//     CPU of the first update (50,000 particles).
 
 #include <benchmark/benchmark.h>
 
@@ -163,6 +167,40 @@ void accuracy(benchmark::State& state, std::filesystem::path yaml) {
   state.counters["update_ms_median"] = update_ms.empty() ? 0.0 : update_ms[update_ms.size() / 2];
 }
 
+/// Global localization: `trials` drives of a 40 s tour from the uniform spread; a trial
+/// succeeds if the pose is within 15 cm / 5 deg for good within 20 s of driving.
+void global(benchmark::State& state, std::filesystem::path yaml) {
+  const maps::OccupancyMap map = maps::OccupancyMap::load(yaml);
+  constexpr int kTrials = 10;
+  int ok = 0;
+  std::vector<double> times;
+  double first_update_ms = 0.0;
+  for (auto _ : state) {
+    for (int trial = 1; trial <= kTrials; ++trial) {
+      test::DriveConfig cfg;
+      cfg.seed = static_cast<std::uint64_t>(trial);
+      cfg.start = test::DriveConfig::Start::Global;
+      cfg.time_limit = 40.0;
+      cfg.legs = {test::plan_tour(map, 40.0, 1000 + trial)};
+      if (cfg.legs[0].size() < 2) continue;
+      const std::vector<test::DriveRecord> recs = test::drive(map, cfg);
+      const double t = test::settle_time(recs, 0.15, 5.0 * 3.14159265358979323846 / 180.0);
+      times.push_back(t);
+      ok += t <= 20.0 ? 1 : 0;
+      for (const test::DriveRecord& r : recs)
+        if (r.updated) {
+          first_update_ms += 1e3 * r.update_seconds / kTrials;
+          break;
+        }
+    }
+  }
+  std::sort(times.begin(), times.end());
+  state.counters["trials"] = static_cast<double>(times.size());
+  state.counters["success_pct"] = times.empty() ? 0.0 : 100.0 * ok / times.size();
+  state.counters["median_s"] = times.empty() ? 0.0 : times[times.size() / 2];
+  state.counters["first_update_ms"] = first_update_ms;
+}
+
 /// Registers one accuracy run per map YAML in `dir` (one level of folders) plus the depot.
 void register_accuracy(const std::filesystem::path& dir) {
   std::vector<std::pair<std::string, std::filesystem::path>> maps{
@@ -183,6 +221,10 @@ void register_accuracy(const std::filesystem::path& dir) {
   }
   for (const auto& [name, yaml] : maps)
     benchmark::RegisterBenchmark(("BM_Accuracy/" + name).c_str(), accuracy, yaml)
+        ->Iterations(1)
+        ->Unit(benchmark::kSecond);
+  for (const auto& [name, yaml] : maps)
+    benchmark::RegisterBenchmark(("BM_GlobalLocalization/" + name).c_str(), global, yaml)
         ->Iterations(1)
         ->Unit(benchmark::kSecond);
 }

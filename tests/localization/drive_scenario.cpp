@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -216,6 +217,21 @@ std::vector<DriveRecord> drive(const maps::OccupancyMap& map, const DriveConfig&
 }
 
 double position_error(const Pose2& a, const Pose2& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+double settle_time(const std::vector<DriveRecord>& recs, double tolerance, double yaw_tolerance,
+                   double until) {
+  double settled = std::numeric_limits<double>::infinity();
+  for (const DriveRecord& r : recs) {
+    if (r.t >= until) break;
+    const bool ok = position_error(r.estimate, r.truth) < tolerance &&
+                    std::abs(wrap_angle(r.estimate.yaw - r.truth.yaw)) < yaw_tolerance;
+    if (!ok)
+      settled = std::numeric_limits<double>::infinity();
+    else if (!std::isfinite(settled))
+      settled = r.t;
+  }
+  return settled;
+}
 
 ErrorStats errors_of(const std::vector<DriveRecord>& records, bool odometry_only, double from_time,
                      double to_time) {

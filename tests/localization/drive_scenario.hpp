@@ -106,4 +106,9 @@ ErrorStats errors_of(const std::vector<DriveRecord>& records, bool odometry_only
 
 double position_error(const Pose2& a, const Pose2& b);
 
+/// First time [s] after which the error stays within `tolerance` [m] and `yaw_tolerance` [rad]
+/// until `until` [s]; infinity if it never settles.
+double settle_time(const std::vector<DriveRecord>& records, double tolerance, double yaw_tolerance,
+                   double until = 1e300);
+
 }  // namespace safenav::localization::test

@@ -30,23 +30,6 @@ void print(const char* what, const ErrorStats& s) {
               s.rms_position, s.rms_yaw / kDeg, s.max_position, s.max_yaw / kDeg, s.samples);
 }
 
-/// First time after which the position error stays below `tolerance` [m] until `until` [s];
-/// infinity if it never settles.
-double settle_time(const std::vector<DriveRecord>& recs, double tolerance, double yaw_tolerance,
-                   double until = 1e300) {
-  double settled = std::numeric_limits<double>::infinity();
-  for (const DriveRecord& r : recs) {
-    if (r.t >= until) break;
-    const bool ok = position_error(r.estimate, r.truth) < tolerance &&
-                    std::abs(wrap_angle(r.estimate.yaw - r.truth.yaw)) < yaw_tolerance;
-    if (!ok)
-      settled = std::numeric_limits<double>::infinity();
-    else if (!std::isfinite(settled))
-      settled = r.t;
-  }
-  return settled;
-}
-
 TEST(Localizer, TracksADepotTourWithDriftingOdometry) {
   DriveConfig cfg;
   cfg.legs = {plan_tour(depot(), 120.0, 3)};
