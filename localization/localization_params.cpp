@@ -39,6 +39,9 @@ void LocalizationParams::validate() const {
   require(finite(kld_z) && kld_z > 0.0, "kld_z", kld_z, "> 0");
   require(finite(kld_bin_xy) && kld_bin_xy > 0.0, "kld_bin_xy", kld_bin_xy, "> 0 m");
   require(finite(kld_bin_yaw) && kld_bin_yaw > 0.0, "kld_bin_yaw", kld_bin_yaw, "> 0 rad");
+  require(
+      finite(uncertain_confidence) && uncertain_confidence >= 0.0 && uncertain_confidence <= 1.0,
+      "uncertain_confidence", uncertain_confidence, "in [0, 1]");
   require(finite(resample_threshold) && resample_threshold > 0.0 && resample_threshold <= 1.0,
           "resample_threshold", resample_threshold, "in (0, 1]");
   require(finite(alpha_slow) && alpha_slow >= 0.0 && alpha_slow < 1.0, "alpha_slow", alpha_slow,

@@ -36,6 +36,10 @@ struct LocalizationParams {
   double kld_z{0.99};        ///< [-] standard normal quantile in Fox's bound (nav2 pf_z), > 0
   double kld_bin_xy{0.5};    ///< [m] histogram bin side for the KLD count, > 0
   double kld_bin_yaw{std::numbers::pi / 18.0};  ///< [rad] histogram bin (10 deg), > 0
+  /// [-] below this confidence the particle count stays at max_particles, [0, 1]: KLD's bound
+  /// assumes the particles already represent the posterior, and one still split between
+  /// hypotheses (after a global spread or a kidnap) is not represented by 500.
+  double uncertain_confidence{0.8};
   /// [-] resample when the effective sample size falls below this share of the particles, or
   /// when recovery particles are due; (0, 1]. 1 = every update (nav2's resample_interval 1).
   double resample_threshold{0.5};

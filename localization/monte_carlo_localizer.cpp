@@ -301,7 +301,9 @@ void MonteCarloLocalizer::resample(double recovery_share) {
                    params_.kld_bin_yaw);
     }
   }
-  const double bound = kld_bound(bins_.count(), params_.kld_epsilon, params_.kld_z);
+  const double bound = estimate_.confidence < params_.uncertain_confidence
+                           ? static_cast<double>(n_max)
+                           : kld_bound(bins_.count(), params_.kld_epsilon, params_.kld_z);
   const auto n = static_cast<std::size_t>(std::clamp(
       std::ceil(bound), static_cast<double>(params_.min_particles), static_cast<double>(n_max)));
 
