@@ -1,5 +1,5 @@
 // Localization benchmarks.
-//   build/release/bench/bench_localization --benchmark_filter=Update
+//   build/release/bench/bench_localization --benchmark_filter='Update|GlobalFirst|Field'
 //     one update of the filter on the depot map: a 1081-beam UTM-30LX scan subsampled to 60
 //     beams, motion + sensor + resampling when due; /2000 = 2000 particles fixed (min = max),
 //     /0 = KLD-adaptive (the defaults, 500..2000), GlobalFirstUpdate = the first update after a
