@@ -273,10 +273,14 @@ void MonteCarloLocalizer::update_estimate(const Pose2& odom_pose, int beams) {
     const double w = weights_[i];
     sw += w;
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) cov[static_cast<std::size_t>(3 * r + c)] += w * d[r] * d[c];
+      for (int c = r; c < 3; ++c) cov[static_cast<std::size_t>(3 * r + c)] += w * d[r] * d[c];
   }
   if (sw > 0.0)
     for (double& v : cov) v /= sw;
+  // Mirrored, so that the matrix is exactly symmetric (an ellipse or a Cholesky needs that).
+  for (int r = 1; r < 3; ++r)
+    for (int c = 0; c < r; ++c)
+      cov[static_cast<std::size_t>(3 * r + c)] = cov[static_cast<std::size_t>(3 * c + r)];
   estimate_.pose = centre;
   estimate_.map_to_odom = compose(centre, inverse(odom_pose));
   estimate_.covariance = cov;

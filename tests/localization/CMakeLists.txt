@@ -7,6 +7,7 @@ target_link_libraries(safenav_localization_scenario PUBLIC safenav_localization 
 
 add_executable(test_localization
   test_likelihood_field.cpp
+  test_beam_selection.cpp
   test_motion_model.cpp
   test_kld.cpp
   test_localizer.cpp)

@@ -182,5 +182,27 @@ TEST(Localizer, RejectsInvalidParameters) {
   EXPECT_THROW(MonteCarloLocalizer(nullptr), std::invalid_argument);
 }
 
+TEST(Localizer, MapToOdomComposesTheOdometryIntoTheEstimate) {
+  DriveConfig cfg;
+  cfg.legs = {plan_tour(depot(), 8.0, 12)};
+  int checked = 0;
+  drive(depot(), cfg, [&](const MonteCarloLocalizer& m) {
+    const PoseEstimate& e = m.estimate();
+    if (e.updates == 0) return;
+    // At the odometry of the last update, map_pose is the estimate itself.
+    const Pose2 odom_at_update = compose(inverse(e.map_to_odom), e.pose);
+    const Pose2 back = m.map_pose(odom_at_update);
+    ASSERT_NEAR(back.x, e.pose.x, 1e-9);
+    ASSERT_NEAR(back.y, e.pose.y, 1e-9);
+    ASSERT_NEAR(wrap_angle(back.yaw - e.pose.yaw), 0.0, 1e-9);
+    // The covariance is symmetric with a non-negative diagonal, and small while tracking.
+    ASSERT_EQ(e.covariance[1], e.covariance[3]);
+    ASSERT_GE(e.covariance[0], 0.0);
+    ASSERT_LT(e.covariance[0] + e.covariance[4], 0.1);
+    ++checked;
+  });
+  EXPECT_GT(checked, 100);
+}
+
 }  // namespace
 }  // namespace safenav::localization::test
