@@ -54,15 +54,6 @@ bool LocalizationWorker::global_localization(const Pose2& odom) {
   return commands_.push(std::move(c));
 }
 
-bool LocalizationWorker::scan_due(const LocalizationOutput& last, const Pose2& odom,
-                                  const localization::LocalizationParams& params) {
-  if (!last.has_map || !last.estimate.valid) return false;
-  if (last.needs_scan) return true;
-  const double d = std::hypot(odom.x - last.last_update_odom.x, odom.y - last.last_update_odom.y);
-  const double a = std::abs(wrap_angle(odom.yaw - last.last_update_odom.yaw));
-  return d >= params.update_min_d || a >= params.update_min_a;
-}
-
 bool LocalizationWorker::offer(const LocalizationInput& input) {
   if (inputs_.try_push(input)) return true;
   dropped_.fetch_add(1, std::memory_order_relaxed);

@@ -16,38 +16,12 @@
 #include "localization/localization_params.hpp"
 #include "localization/monte_carlo_localizer.hpp"
 #include "maps/occupancy_map.hpp"
+#include "server/nav/localization_port.hpp"
 #include "server/nav/mailbox.hpp"
 
 namespace safenav::server {
 
-/// Beams a LocalizationInput holds (the telemetry frame's and the control loop's capacity).
-inline constexpr std::size_t kMaxLocalizationBeams = 1441;
-
-/// One scan with the odometry at its time: fixed size, so handing it over does not allocate.
-struct LocalizationInput {
-  Pose2 odom;                   ///< base_link in odom at the scan
-  double stamp{0.0};            ///< [s] the scan's time stamp (steady clock)
-  double angle_min{0.0};        ///< [rad]
-  double angle_increment{0.0};  ///< [rad]
-  double range_min{0.0};        ///< [m]
-  double range_max{0.0};        ///< [m]
-  Pose2 laser_mount;            ///< laser in base_link
-  int beams{0};                 ///< used entries of `ranges` (excess beams are cut)
-  std::array<float, kMaxLocalizationBeams> ranges{};
-};
-
-/// What the worker publishes after every update or command.
-struct LocalizationOutput {
-  localization::PoseEstimate estimate;  ///< estimate.valid: a pose was set or spread
-  Pose2 last_update_odom;               ///< odometry of the last filter update
-  bool needs_scan{false};  ///< initialised, waiting for its first scan (use the next one)
-  bool has_map{false};
-  double last_update_cpu_s{0.0};  ///< [s] thread CPU time of the last update
-  std::uint64_t inputs_used{0};   ///< inputs that ran the filter
-  std::uint64_t sequence{0};      ///< increments with every publication
-};
-
-class LocalizationWorker {
+class LocalizationWorker final : public LocalizationPort {
  public:
   /// Starts the thread. Throws std::invalid_argument for invalid parameters.
   explicit LocalizationWorker(localization::LocalizationParams params = {}, std::uint64_t seed = 1);
@@ -67,16 +41,18 @@ class LocalizationWorker {
   // --- Control thread: never waits.
   /// True if the filter would use a scan taken at `odom`, judged from the last output read.
   static bool scan_due(const LocalizationOutput& last, const Pose2& odom,
-                       const localization::LocalizationParams& params);
+                       const localization::LocalizationParams& params) {
+    return localization_scan_due(last, odom, params);
+  }
   /// Hands one input over; false (dropped, counted) if the worker has not taken the previous
   /// one yet or the lock is held right now.
-  bool offer(const LocalizationInput& input);
+  bool offer(const LocalizationInput& input) override;
   /// Copies the newest output into *out if newer than *seen (updated); false if none is newer
   /// or the worker is publishing right now (try again next cycle).
-  bool try_latest(std::uint64_t* seen, LocalizationOutput* out) const;
+  bool try_latest(std::uint64_t* seen, LocalizationOutput* out) const override;
   std::uint64_t dropped_inputs() const { return dropped_.load(std::memory_order_relaxed); }
 
-  const localization::LocalizationParams& params() const { return params_; }
+  const localization::LocalizationParams& params() const override { return params_; }
 
  private:
   struct Command {
