@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 
+#include "maps/default_map.hpp"
 #include "maps/laser_random.hpp"
 #include "maps/laser_simulator.hpp"
 #include "test_support.hpp"
@@ -341,15 +342,15 @@ std::vector<LaserSimulator::Tracer> tracers(const LaserSimulator& sim) {
 /// Every beam of many seeded random poses (a tenth of them outside the map) on real maps, with
 /// noise off, against the DDA oracle: scan() to float rounding with each tracer, cast() to 1e-9 m.
 TEST(LaserSimulator, EveryBeamMatchesACellByCellWalkOnRealMaps) {
-  const std::filesystem::path shared = std::filesystem::path(SAFENAV_SHARED_DIR) / "maps";
-  const char* maps[] = {"nav2_depot/depot.yaml", "willow_garage_2010/willow-2010-02-18-0.10.yaml",
-                        "stdr_hospital_section/hospital_section.yaml"};
-  for (const char* name : maps) {
-    if (!std::filesystem::exists(shared / name)) {
-      ADD_FAILURE() << "missing shared map " << (shared / name);
-      continue;
-    }
-    const OccupancyMap map = OccupancyMap::load(shared / name);
+  // The depot (no unknown cells), Willow (walls in the unknown band) and the warehouse (shelves
+  // drawn unknown): the two policies see different walls on the last two.
+  const std::filesystem::path maps[] = {
+      default_map_yaml(), test::test_map("willow_garage_2010/willow-2010-02-18-0.10.yaml"),
+      test::test_map("nav2_warehouse/warehouse.yaml")};
+  for (const std::filesystem::path& path : maps) {
+    const std::string name = path.filename().string();
+    ASSERT_TRUE(std::filesystem::exists(path)) << "missing test map " << path;
+    const OccupancyMap map = OccupancyMap::load(path);
     for (const UnknownPolicy policy : {UnknownPolicy::Blocking, UnknownPolicy::Free}) {
       const bool unknown_blocks = policy == UnknownPolicy::Blocking;
       const unsigned seed = 1000u + static_cast<unsigned>(unknown_blocks);

@@ -89,12 +89,13 @@ TEST(LaserTracers, Avx512EqualsScalarBitForBitOnClutteredMaps) {
 }
 
 TEST(LaserTracers, Avx512EqualsScalarBitForBitOnRealMaps) {
-  const std::filesystem::path shared = std::filesystem::path(SAFENAV_SHARED_DIR) / "maps";
-  for (const char* name : {"willow_garage_2010/willow-2010-02-18-0.10.yaml",
-                           "stdr_hospital_section/hospital_section.yaml"}) {
+  // Willow's shaded SLAM walls, and the maze's one-cell walls (thinner than a 4 x 4 block).
+  for (const char* name :
+       {"willow_garage_2010/willow-2010-02-18-0.10.yaml", "turtlebot_stage_maze/maze.yaml"}) {
     SCOPED_TRACE(name);
-    ASSERT_TRUE(std::filesystem::exists(shared / name)) << "missing shared map " << name;
-    expect_identical_scans(OccupancyMap::load(shared / name), 11);
+    const std::filesystem::path path = test::test_map(name);
+    ASSERT_TRUE(std::filesystem::exists(path)) << "missing test map " << path;
+    expect_identical_scans(OccupancyMap::load(path), 11);
   }
 }
 

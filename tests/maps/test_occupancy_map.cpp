@@ -1,5 +1,6 @@
-// OccupancyMap loading: every shared map against an independent classification, map_server
-// pitfalls (grey 205, colour averaging, alpha, negate, row order, modes) and geometry.
+// OccupancyMap loading: every test map (tests/data/maps, maps/default) against an independent
+// classification, map_server pitfalls (grey 205, colour averaging, alpha, negate, row order, modes)
+// and geometry.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -25,8 +26,8 @@ CellState expected_class(double mean, double full, bool negate, double occ_th, d
 }
 
 TEST(OccupancyMapShared, EveryMapMatchesAnIndependentClassification) {
-  const auto yamls = test::shared_map_yamls();
-  ASSERT_GE(yamls.size(), 8u) << "shared maps missing under " << SAFENAV_SHARED_DIR;
+  const auto yamls = test::test_map_yamls();
+  ASSERT_EQ(yamls.size(), test::kTestMapCount) << "test maps missing under tests/data/maps";
   for (const auto& yaml : yamls) {
     SCOPED_TRACE(yaml.string());
     const auto keys = test::read_flat_yaml(yaml);
@@ -67,10 +68,10 @@ TEST(OccupancyMapShared, EveryMapMatchesAnIndependentClassification) {
   }
 }
 
-// SOURCES.md pitfall 1, with the counts it documents as the oracle: depot.pgm holds 8,894
-// pixels of grey 205 and free_thresh 0.25 makes them free; none is unknown.
+// tests/data/maps/SOURCES.md item 1, with the counts it documents as the oracle: depot.pgm holds
+// 8,894 pixels of grey 205 and free_thresh 0.25 makes them free; none is unknown.
 TEST(OccupancyMapShared, DepotGrey205IsFreeBecauseFreeThreshIs025) {
-  const auto yaml = std::filesystem::path(SAFENAV_SHARED_DIR) / "maps/nav2_depot/depot.yaml";
+  const auto yaml = default_map_yaml();  // the depot ships as the bundled map
   const test::GreyImage img = test::read_p5(yaml.parent_path() / "depot.pgm");
   const OccupancyMap map = OccupancyMap::load(yaml);
   std::size_t grey205 = 0, grey205_free = 0;
@@ -87,10 +88,9 @@ TEST(OccupancyMapShared, DepotGrey205IsFreeBecauseFreeThreshIs025) {
   EXPECT_EQ(map.counts().unknown, 0u);
 }
 
-// SOURCES.md pitfall 2: the warehouse shelves (grey 205, free_thresh 0.1) are unknown.
+// tests/data/maps/SOURCES.md item 2: the warehouse shelves (grey 205, free_thresh 0.1) are unknown.
 TEST(OccupancyMapShared, WarehouseShelvesAreUnknown) {
-  const auto yaml =
-      std::filesystem::path(SAFENAV_SHARED_DIR) / "maps/nav2_warehouse/warehouse.yaml";
+  const auto yaml = test::test_map("nav2_warehouse/warehouse.yaml");
   const test::GreyImage img = test::read_p5(yaml.parent_path() / "warehouse.pgm");
   const OccupancyMap map = OccupancyMap::load(yaml);
   std::size_t shelves = 0, unknown = 0;

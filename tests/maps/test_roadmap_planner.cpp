@@ -1,4 +1,4 @@
-// RoadmapPlanner: on every shared map, routes between seeded random pairs are re-checked by code
+// RoadmapPlanner: on every test map, routes between seeded random pairs are re-checked by code
 // that shares nothing with the planner's checker (an inflated grid stamped from obstacle
 // boundaries, segments rasterised at resolution/4, regions from a flood fill).
 
@@ -163,7 +163,7 @@ std::string check_route(const Oracle& oracle, const PlanResult& res, Pose2 start
 PlannerConfig test_config(PlannerAlgorithm algorithm = PlannerAlgorithm::PRM) {
   PlannerConfig c;
   c.algorithm = algorithm;
-  c.robot_radius = 0.20;  // TurtleBot-sized: the shared maps are small indoor worlds
+  c.robot_radius = 0.20;  // TurtleBot-sized: the test maps are small indoor worlds
   c.z_safe = 0.10;
   c.margin = 0.03;
   c.milestones = 3000;
@@ -203,7 +203,7 @@ void check_random_pairs(const OccupancyMap& map, const RoadmapPlanner& planner, 
 
 TEST(RoadmapPlannerShared, RoutesOnEveryMapAreCollisionFreeAndUnreachableIsDetected) {
   int maps_with_routes = 0;
-  for (const auto& yaml : test::shared_map_yamls()) {
+  for (const auto& yaml : test::test_map_yamls()) {
     const OccupancyMap map = OccupancyMap::load(yaml);
     const RoadmapPlanner planner(map, test_config());
     ASSERT_EQ(planner.build_report().status, PlanStatus::Exact) << planner.build_report().message;
@@ -211,14 +211,14 @@ TEST(RoadmapPlannerShared, RoutesOnEveryMapAreCollisionFreeAndUnreachableIsDetec
     check_random_pairs(map, planner, 2026, 50, &exact);
     if (exact > 0) ++maps_with_routes;
   }
-  EXPECT_GE(maps_with_routes, 8);
+  EXPECT_GE(maps_with_routes, 7);
 }
 
 TEST(RoadmapPlannerShared, PrmStarAndLazyPrmRoutesAreCollisionFree) {
-  for (const char* name : {"willow_garage_2010/willow-2010-02-18-0.10.yaml",
-                           "stdr_hospital_section/hospital_section.yaml"}) {
-    const OccupancyMap map =
-        OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) / "maps" / name);
+  // Willow's offices and the small house's rooms: many doors, narrow for a 0.33 m clearance.
+  for (const char* name :
+       {"willow_garage_2010/willow-2010-02-18-0.10.yaml", "aws_small_house/map.yaml"}) {
+    const OccupancyMap map = OccupancyMap::load(test::test_map(name));
     for (const PlannerAlgorithm a : {PlannerAlgorithm::PRMstar, PlannerAlgorithm::LazyPRM}) {
       const RoadmapPlanner planner(map, test_config(a));
       check_random_pairs(map, planner, 99, 50);
@@ -401,8 +401,7 @@ TEST(RoadmapPlanner, BuildTimeLimitGivesTimeoutAndAUsableRoadmap) {
 
 TEST(RoadmapPlanner, ConcurrentQueriesOnOnePlanner) {
   const OccupancyMap map =
-      OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
-                         "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml");
+      OccupancyMap::load(test::test_map("willow_garage_2010/willow-2010-02-18-0.10.yaml"));
   // LazyPRM: the threads check and cache edges concurrently.
   const PlannerConfig config = test_config(PlannerAlgorithm::LazyPRM);
   const RoadmapPlanner planner(map, config);
@@ -477,8 +476,7 @@ OccupancyMap u_corridor_map() {
 
 TEST(RoadmapPlanner, SameSeedSameRoutesInAnyQueryOrder) {
   const OccupancyMap map =
-      OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
-                         "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml");
+      OccupancyMap::load(test::test_map("willow_garage_2010/willow-2010-02-18-0.10.yaml"));
   // LazyPRM too: b has learnt other edges first (its cache differs), and its queries run in the
   // opposite order, yet every route must be bit-identical.
   for (const PlannerAlgorithm algorithm :
@@ -525,8 +523,7 @@ TEST(RoadmapPlanner, SameSeedSameRoutesInAnyQueryOrder) {
 // oracle for dropping edges from the search, built by a planner that checks every edge.
 TEST(RoadmapPlanner, LazyPrmGivesPrmsRoutesWhateverItKnowsOfItsEdges) {
   const OccupancyMap map =
-      OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
-                         "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml");
+      OccupancyMap::load(test::test_map("willow_garage_2010/willow-2010-02-18-0.10.yaml"));
   const RoadmapPlanner prm(map, test_config(PlannerAlgorithm::PRM));
   const RoadmapPlanner lazy(map, test_config(PlannerAlgorithm::LazyPRM));
   const BuildReport& report = lazy.build_report();
@@ -599,7 +596,7 @@ void tally_edges(const Oracle& oracle, const RoadmapPlanner& planner, double res
 TEST(RoadmapPlannerShared, LazyPrmOnEveryMapJoinsItsPiecesAndLearnsEdgesCorrectly) {
   EdgeTally before, after;
   int maps_with_routes = 0, routes = 0, grid = 0;
-  for (const auto& yaml : test::shared_map_yamls()) {
+  for (const auto& yaml : test::test_map_yamls()) {
     const OccupancyMap map = OccupancyMap::load(yaml);
     const RoadmapPlanner planner(map, test_config(PlannerAlgorithm::LazyPRM));
     SCOPED_TRACE(yaml.string() + ": " + planner.build_report().message);
@@ -615,7 +612,7 @@ TEST(RoadmapPlannerShared, LazyPrmOnEveryMapJoinsItsPiecesAndLearnsEdgesCorrectl
     routes += exact;
     tally_edges(oracle, planner, map.resolution(), &after);
   }
-  EXPECT_GE(maps_with_routes, 8);
+  EXPECT_GE(maps_with_routes, 7);
   // The roadmap answers, not the grid search (a split valid subgraph would leave it to the grid).
   EXPECT_LE(grid, routes / 100) << routes << " routes";
   // Lazy indeed: the build left edges unchecked, and the queries checked some of them.
@@ -625,7 +622,7 @@ TEST(RoadmapPlannerShared, LazyPrmOnEveryMapJoinsItsPiecesAndLearnsEdgesCorrectl
 }
 
 TEST(RoadmapPlanner, PiecesOfOneFreeRegionAreJoinedAtBuild) {
-  for (const auto& yaml : test::shared_map_yamls()) {
+  for (const auto& yaml : test::test_map_yamls()) {
     const OccupancyMap map = OccupancyMap::load(yaml);
     const RoadmapPlanner planner(map, test_config());
     SCOPED_TRACE(yaml.string() + ": " + planner.build_report().message);

@@ -9,6 +9,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "maps/default_map.hpp"
+
 namespace safenav::maps::test {
 
 GreyImage read_p5(const std::filesystem::path& path) {
@@ -95,9 +97,14 @@ std::vector<double> parse_list(const std::string& text) {
   return v;
 }
 
-std::vector<std::filesystem::path> shared_map_yamls() {
-  std::vector<std::filesystem::path> out;
-  const std::filesystem::path root = std::filesystem::path(SAFENAV_SHARED_DIR) / "maps";
+std::filesystem::path test_map(const std::string& relative) {
+  return std::filesystem::path(SAFENAV_SOURCE_DIR) / "tests/data/maps" / relative;
+}
+
+std::vector<std::filesystem::path> test_map_yamls() {
+  // The depot is not copied into tests/data: it is the bundled default map.
+  std::vector<std::filesystem::path> out{default_map_yaml()};
+  const std::filesystem::path root = std::filesystem::path(SAFENAV_SOURCE_DIR) / "tests/data/maps";
   for (const auto& dir : std::filesystem::directory_iterator(root)) {
     if (!dir.is_directory()) continue;
     for (const auto& f : std::filesystem::directory_iterator(dir.path())) {

@@ -1,6 +1,6 @@
 #pragma once
 // Test helpers for tests/maps: an independent P5 reader, a tiny map_server YAML reader, temp
-// folders, synthetic maps and the list of shared maps.
+// folders, synthetic maps and the list of the repository's test maps.
 
 #include <cstdint>
 #include <filesystem>
@@ -31,8 +31,16 @@ std::map<std::string, std::string> read_flat_yaml(const std::filesystem::path& p
 /// The three numbers of an "[x, y, yaw]" text.
 std::vector<double> parse_list(const std::string& text);
 
-/// All map YAMLs under SAFENAV_SHARED_DIR/maps, sorted.
-std::vector<std::filesystem::path> shared_map_yamls();
+/// The repository's real maps: maps/default/depot.yaml (the bundled depot) and every YAML one
+/// folder below tests/data/maps (tests/data/maps/SOURCES.md), sorted.
+std::vector<std::filesystem::path> test_map_yamls();
+
+/// A map of tests/data/maps by its path there, e.g.
+/// "willow_garage_2010/willow-2010-02-18-0.10.yaml".
+std::filesystem::path test_map(const std::string& relative);
+
+/// How many maps test_map_yamls() must find (a missing folder must fail, not shrink the tests).
+inline constexpr std::size_t kTestMapCount = 7;
 
 /// A fresh empty folder under the system temp dir, removed by the destructor.
 class TempDir {
