@@ -1,4 +1,4 @@
-// Maps benchmarks: map load + clearance field (largest shared map, synthetic 4000 x 4000),
+// Maps benchmarks: map load + clearance field (largest test map, synthetic 4000 x 4000),
 // roadmap build (5000 milestones) and query latency (median / p99), one 1081-beam scan.
 //   build/bench/bench_maps --benchmark_min_time=1
 // Roadmap rows: --benchmark_filter='Roadmap' (algorithm:0/1/2 = PRM / PRM* / LazyPRM; the
@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "maps/clearance_map.hpp"
+#include "maps/default_map.hpp"
 #include "maps/laser_simulator.hpp"
 #include "maps/occupancy_map.hpp"
 #include "maps/roadmap_planner.hpp"
@@ -85,21 +86,26 @@ PlannerConfig segway_config(PlannerAlgorithm algorithm) {
   return c;
 }
 
-const std::filesystem::path kLargestShared =
-    std::filesystem::path(SAFENAV_SHARED_DIR) / "maps/husky_playpen/playpen_map.yaml";
-
-void BM_LoadSharedLargest(benchmark::State& state) {
-  for (auto _ : state) benchmark::DoNotOptimize(OccupancyMap::load(kLargestShared));
+/// A map of the repository's test set (tests/data/maps/SOURCES.md).
+std::filesystem::path test_map(const char* relative) {
+  return std::filesystem::path(SAFENAV_SOURCE_DIR) / "tests/data/maps" / relative;
 }
-BENCHMARK(BM_LoadSharedLargest)->Unit(benchmark::kMillisecond);
 
-void BM_LoadAndClearanceSharedLargest(benchmark::State& state) {
+/// The largest real map of the test set: 1006 x 1674 px (1.7 MB PGM).
+const std::filesystem::path kLargestTestMap = test_map("nav2_warehouse/warehouse.yaml");
+
+void BM_LoadLargestTestMap(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(OccupancyMap::load(kLargestTestMap));
+}
+BENCHMARK(BM_LoadLargestTestMap)->Unit(benchmark::kMillisecond);
+
+void BM_LoadAndClearanceLargestTestMap(benchmark::State& state) {
   for (auto _ : state) {
-    const OccupancyMap map = OccupancyMap::load(kLargestShared);
+    const OccupancyMap map = OccupancyMap::load(kLargestTestMap);
     benchmark::DoNotOptimize(ClearanceMap(map));
   }
 }
-BENCHMARK(BM_LoadAndClearanceSharedLargest)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadAndClearanceLargestTestMap)->Unit(benchmark::kMillisecond);
 
 void BM_ParseSynthetic4000(benchmark::State& state) {
   const auto pgm = synthetic_pgm();
@@ -281,8 +287,7 @@ void BM_RoadmapQueryInterleaved(benchmark::State& state) {
 BENCHMARK(BM_RoadmapQueryInterleaved)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 void BM_RoadmapQueryDepot(benchmark::State& state) {
-  const OccupancyMap map =
-      OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) / "maps/nav2_depot/depot.yaml");
+  const OccupancyMap map = OccupancyMap::load(default_map_yaml());  // the depot
   const RoadmapPlanner planner(map, segway_config(PlannerAlgorithm::PRM));
   query_latency(state, planner, map.frame());
 }
@@ -336,8 +341,8 @@ void BM_Scan1081Synthetic4000Driving(benchmark::State& state) {
 BENCHMARK(BM_Scan1081Synthetic4000Driving)->Unit(benchmark::kMicrosecond);
 
 void BM_Scan1081Willow(benchmark::State& state) {
-  scan_benchmark(state, OccupancyMap::load(std::filesystem::path(SAFENAV_SHARED_DIR) /
-                                           "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml"));
+  scan_benchmark(state,
+                 OccupancyMap::load(test_map("willow_garage_2010/willow-2010-02-18-0.10.yaml")));
 }
 BENCHMARK(BM_Scan1081Willow)->Unit(benchmark::kMicrosecond);
 

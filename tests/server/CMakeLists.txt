@@ -29,7 +29,7 @@ endif()
 if(TARGET safenav-mission)
   # A mission whose goal cannot be reached must make the client exit non-zero (1).
   add_test(NAME server.mission_failure_exits_nonzero
-           COMMAND sh -c "'$<TARGET_FILE:safenav-mission>' --offline --map '${SAFENAV_SHARED_DIR}/maps/aws_bookstore/map.yaml' '${CMAKE_CURRENT_SOURCE_DIR}/missions/unreachable.yaml' --report '${CMAKE_CURRENT_BINARY_DIR}/unreachable_report.json'; test $? -eq 1 && grep -q '\"reached\": false' '${CMAKE_CURRENT_BINARY_DIR}/unreachable_report.json'")
+           COMMAND sh -c "'$<TARGET_FILE:safenav-mission>' --offline --map '${CMAKE_SOURCE_DIR}/tests/data/maps/aws_bookstore/map.yaml' '${CMAKE_CURRENT_SOURCE_DIR}/missions/unreachable.yaml' --report '${CMAKE_CURRENT_BINARY_DIR}/unreachable_report.json'; test $? -eq 1 && grep -q '\"reached\": false' '${CMAKE_CURRENT_BINARY_DIR}/unreachable_report.json'")
   set_tests_properties(server.mission_failure_exits_nonzero PROPERTIES LABELS "server;integration")
   # The example mission (waits and a parameter change included) completes: exit 0.
   add_test(NAME server.mission_depot_tour
@@ -55,7 +55,7 @@ function(safenav_python_suite suite)
   if(NOT S_TIMEOUT)
     set(S_TIMEOUT 240)
   endif()
-  set(env "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  set(env "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   if(TARGET safenav-mission)
     list(APPEND env "SAFENAV_MISSION_BIN=$<TARGET_FILE:safenav-mission>")
   endif()

@@ -6,7 +6,7 @@ if(TARGET safenav AND TARGET safenav_device_emulator)
   set_tests_properties(server.full_stack_on_emulators PROPERTIES
     LABELS "server;integration;hardware"
     TIMEOUT 240
-    ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_DEVICE_EMULATOR=$<TARGET_FILE:safenav_device_emulator>;SAFENAV_SHARED_DIR=${SAFENAV_SHARED_DIR};SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+    ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_DEVICE_EMULATOR=$<TARGET_FILE:safenav_device_emulator>;SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
 
 # open_devices() and the --base / --laser spellings.

@@ -273,12 +273,12 @@ TEST(PlannerConfig, MilestonesFollowTheFreeAreaWithinTheBounds) {
 
 // --- closed loop on a real map (aws_bookstore, MIT-0) ---
 
-std::filesystem::path shared_map() {
-  return std::filesystem::path(SAFENAV_SHARED_DIR) / "maps" / "aws_bookstore" / "map.yaml";
+std::filesystem::path bookstore_map() {
+  return std::filesystem::path(SAFENAV_SOURCE_DIR) / "tests/data/maps/aws_bookstore/map.yaml";
 }
 
 TEST(OfflineMission, SeveralGoalsOnARealMapAreReachedWithoutViolations) {
-  const auto map = maps::OccupancyMap::load(shared_map());
+  const auto map = maps::OccupancyMap::load(bookstore_map());
   OfflineOptions options;
   // Goals the roadmap connects to the previous one (start: the runner's default start). That
   // the robot really gets there is then checked against the simulator's true pose.
@@ -324,7 +324,7 @@ TEST(OfflineMission, SeveralGoalsOnARealMapAreReachedWithoutViolations) {
 }
 
 TEST(OfflineMission, UnreachableGoalFailsTheMission) {
-  const auto map = maps::OccupancyMap::load(shared_map());
+  const auto map = maps::OccupancyMap::load(bookstore_map());
   Mission mission;
   MissionStep s;
   // Far outside the building: inside unknown space or outside the map.

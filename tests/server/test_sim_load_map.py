@@ -14,7 +14,8 @@ import unittest
 
 from safenav_server import Server
 
-SHARED = os.environ.get("SAFENAV_SHARED_DIR", "")
+# The repository's test maps (tests/data/maps/SOURCES.md), next to this file's folder.
+MAPS = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "maps"))
 OLD = ("aws_bookstore", "map.yaml")
 NEW = ("turtlebot3_world", "turtlebot3_world.yaml")
 
@@ -23,14 +24,14 @@ class Grid:
     """A ROS map (YAML + P5 PGM) read without safenav code."""
 
     def __init__(self, folder, yaml_name):
-        with open(os.path.join(SHARED, "maps", folder, yaml_name)) as f:
+        with open(os.path.join(MAPS, folder, yaml_name)) as f:
             text = f.read()
         field = lambda k: re.search(r"^%s:\s*(.+)$" % k, text, re.M).group(1).strip()
         self.resolution = float(field("resolution"))
         self.ox, self.oy = [float(v) for v in field("origin").strip("[]").split(",")[:2]]
         negate = int(field("negate"))
         occupied, free = float(field("occupied_thresh")), float(field("free_thresh"))
-        with open(os.path.join(SHARED, "maps", folder, field("image")), "rb") as f:
+        with open(os.path.join(MAPS, folder, field("image")), "rb") as f:
             data = f.read()
         # P5 header: magic, width, height, maxval, separated by whitespace and # comments.
         tokens, i = [], 0
@@ -94,15 +95,14 @@ class Grid:
         return None
 
 
-@unittest.skipUnless(SHARED, "SAFENAV_SHARED_DIR is not set (ctest sets it)")
 class SimulatedLoadMap(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory()
         config = os.path.join(cls.tmp.name, "safenav.yaml")
         with open(config, "w") as f:
-            f.write("maps_root: %s\n" % os.path.join(SHARED, "maps"))
-        cls.server = Server("--config", config, "--map", os.path.join(SHARED, "maps", *OLD))
+            f.write("maps_root: %s\n" % MAPS)
+        cls.server = Server("--config", config, "--map", os.path.join(MAPS, *OLD))
         cls.server.wait_roadmap()
         cls.old, cls.new = Grid(*OLD), Grid(*NEW)
 
