@@ -1,8 +1,12 @@
-// QP solver on the qp-bench files (shared/qp-bench): one benchmark per file, instances in
-// stored order, warm-started along each trajectory (reset at traj_start), plus a cold-start
-// variant. Every solve is timed on its own (steady_clock) into a histogram; the counters
-// report its median and p99 [us], the failures (status not Optimal or |d(v, omega)| > 1e-8)
-// and the worst |d(v, omega)| against the reference.
+// QP solver on the qp-bench files: one benchmark per file, instances in stored order,
+// warm-started along each trajectory (reset at traj_start), plus a cold-start variant.
+// The files: by default the project's set, which the ctest fixture controller.qp_bench_generate
+// writes into the build tree (`ctest -R qp_bench_generate` first); the environment variable
+// SAFENAV_QPB_DIR names another folder of QPB1 files instead, e.g. a set other solvers were
+// measured on. clf_cbf_N{1,4,16,32}.qpb must be there; clf_cbf_avoid_N*.qpb are run if present.
+// See docs/benchmarks.md. Every solve is timed on its own (steady_clock) into a histogram; the
+// counters report its median and p99 [us], the failures (status not Optimal or |d(v, omega)| >
+// 1e-8) and the worst |d(v, omega)| against the reference.
 
 #include <benchmark/benchmark.h>
 
@@ -10,11 +14,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "controller/qp_solver.hpp"
 #include "tests/controller/qpb_reader.hpp"
+#include "tests/controller/qpb_set.hpp"
 
 namespace {
 
@@ -35,8 +43,8 @@ double percentile(std::vector<double>& v, double q) {
 void run_file(benchmark::State& state, const QpbFile& file, bool warm) {
   QpSolverOptions options;
   options.warm_start = warm;
-  // Rows 0 and 1 of every qp-bench instance are the two soft CLF rows (its README), as in the
-  // controller, which starts cold solves with them active.
+  // Rows 0 and 1 of every qp-bench instance are the two soft CLF rows (qp_problem.hpp), and the
+  // controller starts cold solves with them active.
   options.cold_start_rows = 2;
   QpSolver solver(options);
   std::vector<double> samples;
@@ -83,23 +91,33 @@ void clock_overhead(benchmark::State& state) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  static std::vector<QpbFile> files;
-  for (int n : {1, 4, 16, 32}) {
-    const std::string path =
-        std::string(SAFENAV_SHARED_DIR) + "/qp-bench/clf_cbf_N" + std::to_string(n) + ".qpb";
-    files.push_back(load_qpb(path));
-    const QpbFile* file = &files.back();
-    (void)file;
+  const char* external = std::getenv("SAFENAV_QPB_DIR");
+  const std::filesystem::path dir =
+      external != nullptr && *external != '\0' ? external : SAFENAV_QPB_FIXTURE_DIR;
+  static std::vector<std::pair<std::string, QpbFile>> files;  // (benchmark suffix, file)
+  for (const bool avoid : {false, true}) {
+    for (const int n : safenav::controller::testing::kQpbObstacleCounts) {
+      const std::string name = safenav::controller::testing::qpb_file_name(avoid, n);
+      const std::filesystem::path path = dir / (name + ".qpb");
+      if (avoid && !std::filesystem::exists(path)) continue;  // optional in an external set
+      if (!std::filesystem::exists(path)) {
+        std::fprintf(stderr,
+                     "%s is missing: run `ctest -R controller.qp_bench_generate` in the build "
+                     "folder, or set SAFENAV_QPB_DIR to a folder of QPB1 files\n",
+                     path.c_str());
+        return 1;
+      }
+      files.emplace_back((avoid ? "avoid_N" : "N") + std::to_string(n), load_qpb(path.string()));
+    }
   }
-  const int sizes[] = {1, 4, 16, 32};
-  for (std::size_t f = 0; f < files.size(); ++f) {
-    const QpbFile* file = &files[f];
-    const std::string n = std::to_string(sizes[f]);
-    benchmark::RegisterBenchmark(("qp_bench/N" + n).c_str(), [file](benchmark::State& s) {
-      run_file(s, *file, true);
+  std::printf("qp-bench set: %s\n", dir.c_str());
+  for (const auto& [suffix, file] : files) {
+    const QpbFile* f = &file;
+    benchmark::RegisterBenchmark(("qp_bench/" + suffix).c_str(), [f](benchmark::State& s) {
+      run_file(s, *f, true);
     })->Iterations(200000);
-    benchmark::RegisterBenchmark(("qp_bench_cold/N" + n).c_str(), [file](benchmark::State& s) {
-      run_file(s, *file, false);
+    benchmark::RegisterBenchmark(("qp_bench_cold/" + suffix).c_str(), [f](benchmark::State& s) {
+      run_file(s, *f, false);
     })->Iterations(200000);
   }
   benchmark::RegisterBenchmark("clock_overhead", clock_overhead)->Iterations(200000);

@@ -74,6 +74,11 @@ class Controller {
 
   SteeringMode mode() const { return mode_; }
 
+  /// The QP of the last step that solved one (ControlOutput::qp_status is then not
+  /// InvalidInput), exactly as built and handed to the solver. For the qp-bench generator
+  /// (tests/controller/qpb_generate.cpp) and diagnostics; stale after a step without a QP.
+  const QpProblem& last_problem() const { return problem_; }
+
  private:
   ControllerParams params_;
   /// Cold starts begin with the two soft CLF rows (rows 0 .. kFirstBarrierRow-1) active: nearly

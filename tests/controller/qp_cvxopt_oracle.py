@@ -3,12 +3,12 @@
 
     u = [v, omega, lambda1, lambda2, alpha1, alpha2],  min 1/2 u'Hu + F'u,  lbx <= u <= ubx,
     A u <= b  with two soft CLF rows (through the slacks lambda) and, per obstacle, a
-    centre-distance row (v, alpha1) and a look-ahead row (v, omega, alpha2), as in
-    shared/qp-bench/README.md. About a tenth get an extra row contradicting one of the others
+    centre-distance row (v, alpha1) and a look-ahead row (v, omega, alpha2), the shape of an
+    earlier external benchmark set. About a tenth get an extra row contradicting one of the others
     (a'u >= b + delta), which makes them infeasible.
 
 Output: one file per cost variant (H, F are per file in the format), in the qp-bench ".qpb"
-format (shared/qp-bench/README.md) read by tests/controller/qpb_reader.hpp, with cvxopt's
+format (described in tests/controller/qpb_reader.hpp) read by tests/controller/qpb_reader.hpp, with cvxopt's
 optimum as u_ref and its objective as f_ref; f_ref = NaN marks an instance cvxopt certified
 primal infeasible. Instances cvxopt could not solve to tolerance are left out (counted on
 stdout), so the C++ side compares only against certified answers.

@@ -1,6 +1,12 @@
 #pragma once
-// Reader for the qp-bench ".qpb" files in shared/qp-bench (format: shared/qp-bench/README.md).
-// Shared by the qp-bench tests and bench/bench_qp.cpp so the format is parsed in one place.
+// Reader for qp-bench ".qpb" files (QPB1): the project's set written by qpb_generate.cpp and
+// qpb_reference.py (docs/qp-solver.md), the cvxopt oracle's files, or an external set of the same
+// format. Shared by the tests and bench/bench_qp.cpp so the format is parsed in one place.
+//
+// QPB1, little-endian: char[4] "QPB1"; int32 N (obstacles), count, nv; float64 H[nv] (diagonal
+// Hessian), F[nv]; then `count` times: int32 m, traj_start (0/1); float64 lbx[nv], ubx[nv],
+// A[m * nv] (row-major), b[m], u_ref[nv] (reference optimum), f_ref (objective at u_ref).
+// A bound of magnitude >= 1e20 means none.
 
 #include <cstdint>
 #include <cstring>

@@ -1,14 +1,18 @@
-// Every qp-bench instance (shared/qp-bench) against its certified reference optimum, both
-// cold-started and warm-started along each trajectory, plus the independent KKT checker.
+// Every instance of the project's qp-bench set (the controller's own QPs, written by the
+// controller.qp_bench_generate fixture, see qpb_set.hpp) against its certified reference
+// optimum, both cold-started and warm-started along each trajectory, plus the independent KKT
+// checker.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "controller/qp_solver.hpp"
 #include "tests/controller/qp_kkt.hpp"
 #include "tests/controller/qpb_reader.hpp"
+#include "tests/controller/qpb_set.hpp"
 
 namespace safenav::controller {
 namespace {
@@ -17,8 +21,34 @@ using testing::check_kkt;
 using testing::load_qpb;
 using testing::QpbFile;
 
-std::string bench_path(int n) {
-  return std::string(SAFENAV_SHARED_DIR) + "/qp-bench/clf_cbf_N" + std::to_string(n) + ".qpb";
+/// One file of the set: the go-to-target or the avoid-mode steps among N obstacles.
+struct BenchFile {
+  bool avoid{false};
+  int n{0};
+  std::string name() const { return testing::qpb_file_name(avoid, n); }
+  std::string path() const { return std::string(SAFENAV_QPB_FIXTURE_DIR) + "/" + name() + ".qpb"; }
+  std::size_t instances() const {
+    return avoid ? testing::kQpbAvoidInstances : testing::kQpbGoToTargetInstances;
+  }
+};
+
+/// The file, checked to be what the generator promises: N obstacles, 2 CLF rows plus one or two
+/// barrier rows per obstacle, and the mode's fixed alpha1 in the avoid files.
+QpbFile load_checked(const BenchFile& f) {
+  QpbFile file = load_qpb(f.path());
+  EXPECT_EQ(file.obstacles, f.n);
+  EXPECT_EQ(file.instances.size(), f.instances());
+  int starts = 0;
+  for (const auto& inst : file.instances) {
+    EXPECT_GE(inst.problem.num_rows, 2 + f.n);
+    EXPECT_LE(inst.problem.num_rows, 2 + 2 * f.n);
+    EXPECT_EQ(inst.problem.lower_bound[4] == inst.problem.upper_bound[4], f.avoid);
+    starts += inst.trajectory_start;
+  }
+  EXPECT_TRUE(file.instances.empty() || file.instances[0].trajectory_start);
+  // Runs long enough for warm starts to matter.
+  EXPECT_LT(starts, static_cast<int>(file.instances.size()) / 10) << f.name();
+  return file;
 }
 
 struct Totals {
@@ -64,51 +94,59 @@ Totals check_file(const QpbFile& file, bool warm, int cold_start_rows = 0) {
   return totals;
 }
 
-class QpBenchFile : public ::testing::TestWithParam<int> {};
+class QpBenchFile : public ::testing::TestWithParam<BenchFile> {};
 
 TEST_P(QpBenchFile, ColdStartMatchesReference) {
-  const QpbFile file = load_qpb(bench_path(GetParam()));
-  ASSERT_EQ(file.instances.size(), 2000u);
+  const QpbFile file = load_checked(GetParam());
+  ASSERT_EQ(file.instances.size(), GetParam().instances());
   const Totals t = check_file(file, false);
   EXPECT_EQ(t.failures, 0);
   EXPECT_EQ(t.warm_solves, 0);
   RecordProperty("max_vw_error", std::to_string(t.max_vw_error));
-  std::printf("N=%d cold: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g\n", GetParam(),
-              t.max_vw_error, t.max_objective_error, t.max_kkt);
+  std::printf("%s cold: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g\n",
+              GetParam().name().c_str(), t.max_vw_error, t.max_objective_error, t.max_kkt);
 }
 
-// Rows 0 and 1 are the soft CLF rows (qp-bench README), as in the controller, which starts
-// cold solves with them active.
+// Rows 0 and 1 are the soft CLF rows (qp_problem.hpp), and the controller starts cold solves
+// with them active.
 TEST_P(QpBenchFile, ColdStartWithTheClfRowsActiveMatchesReference) {
-  const QpbFile file = load_qpb(bench_path(GetParam()));
+  const QpbFile file = load_checked(GetParam());
   const Totals t = check_file(file, false, 2);
   EXPECT_EQ(t.failures, 0);
-  std::printf("N=%d cold, CLF rows first: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g\n",
-              GetParam(), t.max_vw_error, t.max_objective_error, t.max_kkt);
+  std::printf("%s cold, CLF rows first: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g\n",
+              GetParam().name().c_str(), t.max_vw_error, t.max_objective_error, t.max_kkt);
 }
 
 TEST_P(QpBenchFile, WarmStartAlongTrajectoriesWithClfColdStartsMatchesReference) {
-  const QpbFile file = load_qpb(bench_path(GetParam()));
+  const QpbFile file = load_checked(GetParam());
   const Totals t = check_file(file, true, 2);
   EXPECT_EQ(t.failures, 0);
-  EXPECT_GT(t.warm_solves, 1000);
+  EXPECT_GT(t.warm_solves, static_cast<int>(file.instances.size()) / 2);
 }
 
 TEST_P(QpBenchFile, WarmStartAlongTrajectoriesMatchesReference) {
-  const QpbFile file = load_qpb(bench_path(GetParam()));
+  const QpbFile file = load_checked(GetParam());
   const Totals t = check_file(file, true);
   EXPECT_EQ(t.failures, 0);
-  // Warm starts must actually be taken (all but the 20 trajectory starts can be).
-  EXPECT_GT(t.warm_solves, 1000);
-  std::printf("N=%d warm: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g, warm %d\n",
-              GetParam(), t.max_vw_error, t.max_objective_error, t.max_kkt, t.warm_solves);
+  // Warm starts must actually be taken (all but the trajectory starts can be).
+  EXPECT_GT(t.warm_solves, static_cast<int>(file.instances.size()) / 2);
+  std::printf("%s warm: max|d(v,w)| = %.3g, max rel obj = %.3g, max KKT = %.3g, warm %d\n",
+              GetParam().name().c_str(), t.max_vw_error, t.max_objective_error, t.max_kkt,
+              t.warm_solves);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllFiles, QpBenchFile, ::testing::Values(1, 4, 16, 32),
+std::vector<BenchFile> all_files() {
+  std::vector<BenchFile> out;
+  for (const bool avoid : {false, true}) {
+    for (const int n : testing::kQpbObstacleCounts) out.push_back({avoid, n});
+  }
+  return out;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllFiles, QpBenchFile, ::testing::ValuesIn(all_files()),
                          [](const auto& info) {
-                           std::string name = "N";
-                           name += std::to_string(info.param);
-                           return name;
+                           return std::string(info.param.avoid ? "Avoid" : "GoToTarget") + "N" +
+                                  std::to_string(info.param.n);
                          });
 
 TEST(QpbReader, RejectsMissingFileNamingIt) {

@@ -1,5 +1,6 @@
 // solve() must not touch the heap (it runs inside the control step). This binary replaces
-// the global operator new with a counting one and solves qp-bench instances, cold and warm.
+// the global operator new with a counting one and solves qp-bench instances (the set of the
+// controller.qp_bench_generate fixture), cold and warm.
 
 #include <gtest/gtest.h>
 
@@ -13,6 +14,7 @@
 
 #include "controller/qp_solver.hpp"
 #include "tests/controller/qpb_reader.hpp"
+#include "tests/controller/qpb_set.hpp"
 
 using safenav::testing::g_allocations;
 
@@ -20,8 +22,8 @@ namespace safenav::controller {
 namespace {
 
 TEST(QpSolverAllocation, SolveNeverAllocates) {
-  const auto file =
-      testing::load_qpb(std::string(SAFENAV_SHARED_DIR) + "/qp-bench/clf_cbf_N32.qpb");
+  const auto file = testing::load_qpb(std::string(SAFENAV_QPB_FIXTURE_DIR) + "/" +
+                                      testing::qpb_file_name(false, 32) + ".qpb");
   QpSolver solver;
   QpProblem broken = file.instances[0].problem;
   broken.b[3] = std::numeric_limits<double>::quiet_NaN();
