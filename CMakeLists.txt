@@ -24,8 +24,6 @@ else()
 endif()
 option(SAFENAV_PCH "Precompiled headers for the test executables (faster cold builds)"
        ${_pch_default})
-set(SAFENAV_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
-    "Read-only shared material (maps, scans, qp-bench) used by tests and benchmarks")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 

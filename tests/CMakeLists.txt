@@ -2,8 +2,9 @@ find_package(GTest REQUIRED)
 find_package(nlohmann_json REQUIRED)
 include(GoogleTest)
 
-# Tests that read ../shared (maps, scans, qp-bench) get its path from here.
-add_compile_definitions(SAFENAV_SHARED_DIR="${SAFENAV_SHARED_DIR}" SAFENAV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Tests find their data in the repository (tests/data, maps/default) through the source root;
+# the qp-bench set is generated into the build tree (tests/controller/CMakeLists.txt).
+add_compile_definitions(SAFENAV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # The Debian python3 that owns python3-cvxopt and python3-numpy (not whatever python3 is on PATH).
 set(SAFENAV_DEBIAN_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with python3-cvxopt")
