@@ -1,6 +1,8 @@
 #pragma once
-// Segway RMP 200 ("RMP classic") protocol constants. Every number here is quoted in
-// ../shared/design/devices.md Part 1 with its source (ORCA rmpdefs.h, libsegwayrmp, Player).
+// Segway RMP 200 ("RMP classic") protocol constants. Every number comes from the public
+// drivers that quote Segway's interface guide: ORCA's rmpdefs.h (naderman/orca-robotics,
+// hydrosegwayrmpacfr), libsegwayrmp (segwayrmp/libsegwayrmp) and Player's rmp driver
+// (playerproject/player); docs/hardware.md lists the versions read and the choices made.
 
 #include <cstdint>
 #include <numbers>

@@ -1,5 +1,5 @@
-# Hardware tests: protocol codecs against the documents in ../shared/design/devices.md, drivers
-# against their emulators over real ptys / sockets.
+# Hardware tests: protocol codecs against the published protocol facts (docs/hardware.md, with
+# their public sources), drivers against their emulators over real ptys / sockets.
 
 # --- RMP 200 and serial helpers (tests/hardware/rmp_*.cpp) ---
 add_executable(rmp_tests

@@ -1,6 +1,7 @@
-// CAN-level codec of the RMP 200 against the document (../shared/design/devices.md Part 1):
-// the real ORCA bus trace and the libsegwayrmp decoded vectors of §1.9, the command layout of
-// §1.4. Expected values are computed here from the document's formulas, never from the codec.
+// CAN-level codec of the RMP 200 against the published protocol (docs/hardware.md, "Sources"):
+// the real bus trace ORCA ships (hydrosegwayrmpacfr/canio/CAN_Data_logged.txt) and the decoded
+// vectors of libsegwayrmp's tests/segwayrmp_tests.cc, and the 0x0413 command layout. Expected
+// values are computed here from the drivers' formulas, never from the codec.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
