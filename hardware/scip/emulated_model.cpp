@@ -28,7 +28,7 @@ EmulatedModel EmulatedModel::urg_04lx() {
   m.name = "URG-04LX";
   m.pp = params("URG-04LX", 20, 5600, 1024, 44, 725, 384, 600);
   m.vv = {"VEND:Hokuyo Automatic Co.,Ltd.", "PROD:SOKUIKI Sensor URG-04LX",
-          "FIRM:3.4.03(safenav emulator)", "PROT:SCIP 2.0", "SERI:H0000001"};
+          "FIRM:3.4.03(safenav-emulator)", "PROT:SCIP 2.0", "SERI:H0000001"};
   m.boots_in_scip11 = true;
   m.has_intensity = false;
   m.serial_bit_rates = true;
@@ -42,7 +42,7 @@ EmulatedModel EmulatedModel::utm_30lx() {
   m.name = "UTM-30LX";
   m.pp = params("UTM-30LX", 23, 60000, 1440, 0, 1080, 540, 2400);
   m.vv = {"VEND:Hokuyo Automatic Co.,Ltd.", "PROD:SOKUIKI Sensor TOP-URG UTM-30LX",
-          "FIRM:1.1.3(safenav emulator)", "PROT:SCIP 2.0", "SERI:H0000002"};
+          "FIRM:1.1.3(safenav-emulator)", "PROT:SCIP 2.0", "SERI:H0000002"};
   m.no_echo_code = 1;  // UTM-30LX: 1 = no object in range
   m.bit_rate_text = "USB Full Speed";
   m.has_multi_echo = true;  // the -EW's multi-echo (urg_library's get_multiecho sample)
@@ -53,7 +53,7 @@ EmulatedModel EmulatedModel::ust_10lx() {
   EmulatedModel m;
   m.name = "UST-10LX";
   m.pp = params("UST-10LX", 20, 30000, 1440, 0, 1080, 540, 2400);
-  m.vv = {"VEND:Hokuyo Automatic Co.,Ltd.", "PROD:UST-10LX", "FIRM:1.0.0(safenav emulator)",
+  m.vv = {"VEND:Hokuyo Automatic Co.,Ltd.", "PROD:UST-10LX", "FIRM:1.0.0(safenav-emulator)",
           "PROT:SCIP 2.2", "SERI:H0000003"};
   m.no_echo_code = 1;
   m.bit_rate_text = "100[Mbps]";

@@ -325,6 +325,9 @@ TEST_P(UrgLibrary, GetMultiEchoSamples) {
 // samples/c/sensor_parameter.c: VV (urg_sensor_product_type/serial_id/firmware_version need
 // ≥ VV_RESPONSE_LINES = 7 and the PROD:/SERI:/FIRM: tokens), II (urg_sensor_status/state need
 // exactly II_RESPONSE_LINES = 9 and STAT:/MESM:; urg_is_stable wants "Sensor works well").
+// The firmware version is what copy_token cuts at the first ' ' or else '(' (urg_sensor.c): a
+// space anywhere in the FIRM line would cut it there ("1.1.3(safenav"), so it must read as a
+// bare version number.
 TEST_P(UrgLibrary, SensorParameterSample) {
   urg_open();
   const urgl::Response vv = urgl::scip_response(*link_, "VV\n", {0}, kReplyMs);
@@ -334,6 +337,12 @@ TEST_P(UrgLibrary, SensorParameterSample) {
       return l.rfind(key, 0) == 0 && l.find(';') != std::string::npos;
     })) << key;
   }
+  const std::string firmware = urgl::copy_token(vv.lines, "FIRM:", " (");
+  EXPECT_THAT(firmware, ::testing::MatchesRegex("[0-9]+(\\.[0-9]+)+"))
+      << "urg_sensor_firmware_version";
+  EXPECT_THAT(urgl::copy_token(vv.lines, "PROD:", ";"), HasSubstr(model_.name))
+      << "urg_sensor_product_type";
+  EXPECT_THAT(urgl::copy_token(vv.lines, "SERI:", ";"), StartsWith("H")) << "urg_sensor_serial_id";
   const urgl::Response ii = urgl::scip_response(*link_, "II\n", {0}, kReplyMs);
   EXPECT_EQ(ii.ret, 9) << ii.error;
   EXPECT_TRUE(std::any_of(ii.lines.begin(), ii.lines.end(), [](const std::string& l) {

@@ -212,6 +212,22 @@ inline Response scip_response(Link& link, const std::string& command,
   return r;
 }
 
+/// urg_sensor.c's copy_token over the reply lines: for each end character in turn, the first
+/// line starting with `start` that contains it gives the text between `start` and it. So
+/// urg_sensor_firmware_version (ends " (") cuts "FIRM:1.1.3(x y);" at the space, not at the
+/// parenthesis. Empty if no line matches (urg_library returns RECEIVE_ERROR_MESSAGE).
+inline std::string copy_token(const std::vector<std::string>& lines, std::string_view start,
+                              std::string_view ends) {
+  for (const char end : ends) {
+    for (const std::string& line : lines) {
+      if (line.compare(0, start.size(), start) != 0) continue;
+      const std::size_t at = line.find(end, start.size());
+      if (at != std::string::npos) return line.substr(start.size(), at - start.size());
+    }
+  }
+  return {};
+}
+
 /// One receive_data call: the steps of a scan (raw values, intensities interleaved for Mx/Gx
 /// with E), its timestamp, or `error`; `stop` for the QT reply.
 struct Data {
