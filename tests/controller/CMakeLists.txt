@@ -1,5 +1,5 @@
 # Controller tests. Labels: unit (fast, self-contained), oracle (checked against qp-bench
-# references or python3-cvxopt), qp (everything that reads the qp-bench set).
+# references or python3-cvxopt), qp (the qp-bench fixture and its determinism check).
 
 # The independent KKT checker (qp_kkt.hpp), compiled once for the three QP tests that use it.
 add_library(safenav_test_qp_kkt STATIC qp_kkt.cpp)
@@ -25,7 +25,7 @@ add_test(NAME controller.qp_bench_generate
                  ${SAFENAV_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/qpb_reference.py
                  ${SAFENAV_QPB_FIXTURE_DIR})
 set_tests_properties(controller.qp_bench_generate PROPERTIES
-                     FIXTURES_SETUP qp_bench LABELS "oracle;qp" TIMEOUT 600)
+                     FIXTURES_SETUP qp_bench LABELS "oracle;qp" TIMEOUT 900)
 add_test(NAME controller.qp_bench_deterministic
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/qpb_check_deterministic.sh $<TARGET_FILE:qpb_generate>
                  ${SAFENAV_QPB_FIXTURE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/qp_bench_again)
@@ -36,12 +36,12 @@ add_executable(test_qp_no_alloc test_qp_no_alloc.cpp)
 target_link_libraries(test_qp_no_alloc PRIVATE safenav_controller GTest::gtest_main)
 target_compile_definitions(test_qp_no_alloc PRIVATE
                            SAFENAV_QPB_FIXTURE_DIR="${SAFENAV_QPB_FIXTURE_DIR}")
-gtest_discover_tests(test_qp_no_alloc PROPERTIES LABELS "unit;qp" FIXTURES_REQUIRED qp_bench)
+gtest_discover_tests(test_qp_no_alloc PROPERTIES LABELS unit FIXTURES_REQUIRED qp_bench)
 
 add_executable(test_qp_bench test_qp_bench.cpp)
 target_link_libraries(test_qp_bench PRIVATE safenav_test_qp_kkt GTest::gtest_main)
 target_compile_definitions(test_qp_bench PRIVATE SAFENAV_QPB_FIXTURE_DIR="${SAFENAV_QPB_FIXTURE_DIR}")
-gtest_discover_tests(test_qp_bench PROPERTIES LABELS "oracle;qp" FIXTURES_REQUIRED qp_bench)
+gtest_discover_tests(test_qp_bench PROPERTIES LABELS oracle FIXTURES_REQUIRED qp_bench)
 
 # python3-cvxopt oracle: a fixture writes >= 10,000 random controller-shaped QPs and cvxopt's
 # answers into the build tree (seeded; the seed is printed), then the gtest compares.

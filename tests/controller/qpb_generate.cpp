@@ -15,6 +15,7 @@
 // where the controller itself dropped its warm start: a new run, a mode switch, or a step
 // without an optimal QP.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -41,17 +42,26 @@ struct Record {
   bool trajectory_start{false};
 };
 
-/// Episode `index` of the set for N obstacles: start at the origin, goal 6-9 m ahead, the N
-/// circles scattered over a band around the way (wider for larger N, so it stays passable).
-sim::Episode make_episode(int n, int index) {
+/// Where an episode starts: somewhere along the way, already moving (the runs are short, and
+/// a robot always starting at rest would give mostly acceleration steps).
+struct Start {
+  Pose2 pose;
+  Twist2 velocity;
+};
+
+/// Episode `index` of the set for N obstacles: a goal 6-9 m ahead of the origin, a start along
+/// the way, the N circles scattered over a band around it (wider for larger N, so that it
+/// stays passable).
+sim::Episode make_episode(int n, int index, Start& start) {
   std::mt19937_64 rng(kQpbSeed + 1000u * static_cast<std::uint64_t>(n) +
                       static_cast<std::uint64_t>(index));
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * unit(rng); };
   sim::Episode ep;
   ep.params.z_safe = uniform(0.1, 0.3);
-  ep.start = {0.0, 0.0, uniform(-0.5, 0.5)};
   ep.goal = {uniform(6.0, 9.0), uniform(-1.5, 1.5), uniform(-std::numbers::pi, std::numbers::pi)};
+  ep.start = {uniform(0.0, ep.goal.x - 3.0), uniform(-1.0, 1.0), uniform(-0.8, 0.8)};
+  start = {ep.start, {uniform(0.0, 0.6), uniform(-0.5, 0.5)}};
   const double band = 1.5 + 0.25 * n;
   const double keep_out = ep.params.robot_radius + ep.params.z_safe + ep.params.safety_margin + 0.2;
   while (static_cast<int>(ep.circles.size()) < n) {
@@ -66,10 +76,11 @@ sim::Episode make_episode(int n, int index) {
 
 /// Runs one episode for at most kQpbStepsPerEpisode control steps; appends each step's QP to
 /// the file of its mode (0 go-to-target, 1 avoid) while that file is short of `wanted`.
-void run_episode(const sim::Episode& ep, std::size_t wanted, std::vector<Record> (&files)[2]) {
+void run_episode(const sim::Episode& ep, const Start& start, std::size_t wanted,
+                 std::vector<Record> (&files)[2]) {
   const ControllerParams& p = ep.params;
   Controller controller(p);
-  UnicycleModel base(p.limits(), ep.start);
+  UnicycleModel base(p.limits(), start.pose, start.velocity);
   int previous_file = -1;  // file of the previous step's QP, -1 if it had none
   for (int k = 0; k < kQpbStepsPerEpisode; ++k) {
     ControlInput in;
@@ -147,7 +158,9 @@ int generate(const std::string& dir) {
                      files[0].size(), files[1].size());
         return 1;
       }
-      run_episode(make_episode(n, episode++), std::max(wanted[0], wanted[1]), files);
+      Start start;
+      const sim::Episode ep = make_episode(n, episode++, start);
+      run_episode(ep, start, std::max(wanted[0], wanted[1]), files);
     }
     files[0].resize(wanted[0]);
     files[1].resize(wanted[1]);
@@ -189,7 +202,8 @@ int certify(const std::string& dir) {
         const QpbInstance& inst = solved.instances[k];
         const QpProblem& p = inst.problem;
         const int nv = p.num_variables;
-        const double kkt = check_kkt(p, inst.reference_x).max();
+        const KktReport report = check_kkt(p, inst.reference_x);
+        const double kkt = report.max();
         const QpVector& x = inst.reference_x;
         const double objective =
             0.5 * x.head(nv).dot(p.hessian_diagonal.head(nv).cwiseProduct(x.head(nv))) +
@@ -202,8 +216,11 @@ int certify(const std::string& dir) {
                           inst.trajectory_start == problems.instances[k].trajectory_start;
         if (!(kkt <= kQpbKktTolerance) || !(dobj <= 1e-12) || !same) {
           if (++bad <= 10) {
-            std::fprintf(stderr, "%s.qpb instance %zu: KKT %.3g, objective %.3g%s\n", base.c_str(),
-                         k, kkt, dobj, same ? "" : ", problem differs");
+            std::fprintf(stderr,
+                         "%s.qpb instance %zu: KKT %.3g (primal %.3g, stationarity %.3g, "
+                         "complementarity %.3g), objective %.3g%s\n",
+                         base.c_str(), k, kkt, report.primal_violation, report.stationarity,
+                         report.complementarity, dobj, same ? "" : ", problem differs");
           }
         }
       }

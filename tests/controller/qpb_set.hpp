@@ -11,9 +11,11 @@
 namespace safenav::controller::testing {
 
 inline constexpr std::array<int, 4> kQpbObstacleCounts{1, 4, 16, 32};
-inline constexpr std::size_t kQpbGoToTargetInstances = 2000;
-inline constexpr std::size_t kQpbAvoidInstances = 1000;
-inline constexpr int kQpbStepsPerEpisode = 200;  ///< 5 s at 25 ms: many short runs, more variety
+// 6,000 instances in all: enough trajectories for p99 timing and the accuracy tests, few enough
+// for the cvxopt references to take a minute or two (tens of ms per instance in Python).
+inline constexpr std::size_t kQpbGoToTargetInstances = 1000;
+inline constexpr std::size_t kQpbAvoidInstances = 500;
+inline constexpr int kQpbStepsPerEpisode = 100;  ///< 2.5 s at 25 ms: many short runs, more variety
 inline constexpr int kQpbMaxEpisodes = 2000;
 inline constexpr std::uint64_t kQpbSeed = 20261221;
 /// Largest KKT residual (tests/controller/qp_kkt.hpp) a reference may have.

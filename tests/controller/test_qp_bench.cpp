@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,8 @@ struct BenchFile {
     return avoid ? testing::kQpbAvoidInstances : testing::kQpbGoToTargetInstances;
   }
 };
+
+void PrintTo(const BenchFile& f, std::ostream* os) { *os << f.name(); }
 
 /// The file, checked to be what the generator promises: N obstacles, 2 CLF rows plus one or two
 /// barrier rows per obstacle, and the mode's fixed alpha1 in the avoid files.

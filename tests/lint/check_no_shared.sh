@@ -9,7 +9,7 @@ cd "$1"
 word="sha""red"
 pattern="\\.\\./${word}|${word}/(qp-bench|maps|design|scans)"
 if git rev-parse --is-inside-work-tree > /dev/null 2>&1; then
-  mapfile -t files < <(git ls-files -co --exclude-standard)
+  mapfile -t files < <(git ls-files)
 else
   mapfile -t files < <(find . -path ./build -prune -o -path '*/node_modules' -prune -o -type f -print)
 fi

@@ -14,3 +14,8 @@ target_link_libraries(test_maps PRIVATE safenav_maps ${OpenCV_LIBS} GTest::gtest
                       Threads::Threads)
 target_include_directories(test_maps SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 gtest_discover_tests(test_maps PROPERTIES LABELS "maps" DISCOVERY_TIMEOUT 60)
+
+# The test maps are byte for byte the upstream files listed in tests/data/maps/SOURCES.md.
+add_test(NAME maps.test_data_checksums
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_test_data.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(maps.test_data_checksums PROPERTIES LABELS maps)
