@@ -1,9 +1,7 @@
 // One-off check of the sensor model on real scans: a CARMEN "corrected" log (SLAM-corrected
-// poses, 180-beam SICK-type scans), e.g.
-// ../shared/scans/carmen_radish_corrected/intel-corrected.log (its license is unclear: read it,
-// never copy it into the repo; no test reads it).
-//   build/release/bench/localization_carmen_check
-//   ../shared/scans/carmen_radish_corrected/intel-corrected.log
+// poses, 180-beam SICK-type scans) such as the Radish "intel-corrected.log" (its license is
+// unclear: read it where you have it, never copy it into the repo; no test reads it).
+//   build/release/bench/localization_carmen_check PATH/TO/intel-corrected.log
 // 1. A map (0.05 m) from the even-numbered scans at their corrected poses: a cell is occupied
 //    if at least 2 endpoints and at least 30 % of the rays that reach it end there, free if a ray
 //    passed, unknown otherwise.
