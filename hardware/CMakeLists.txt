@@ -40,7 +40,9 @@ target_link_libraries(safenav_device_emulator PRIVATE safenav_hardware CLI11::CL
 
 # --- simulator ---
 target_sources(safenav_hardware PRIVATE
+  sim/laser_sweep.cpp
   sim/simulation_config.cpp
+  sim/wheel_odometry.cpp
   sim/simulated_world.cpp
   sim/simulated_devices.cpp
   sim/real_time_simulation.cpp

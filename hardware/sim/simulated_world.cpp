@@ -27,7 +27,8 @@ SimulatedWorld::SimulatedWorld(const maps::OccupancyMap& map, SimulationConfig c
       laser_(
           map, config_.laser, config_.laser_noise, config_.seed,
           config_.unknown_cells_block ? maps::UnknownPolicy::Blocking : maps::UnknownPolicy::Free),
-      odom_rng_(config_.seed ^ 0x9e3779b97f4a7c15ULL) {
+      odometry_(config_.odometry_noise, config_.seed),
+      sweep_(config_.laser, config_.laser_noise, config_.laser_timing, config_.seed) {
   for (const auto& p : config_.people) {
     maps::MovingCircle c;
     c.x = p.start.x;
@@ -40,15 +41,18 @@ SimulatedWorld::SimulatedWorld(const maps::OccupancyMap& map, SimulationConfig c
     people_.push_back(c);
     next_waypoint_.push_back(0);
   }
+  people_before_ = people_;
   move_people(0.0);  // sets the initial walking velocities
 }
 
 void SimulatedWorld::set_command(const Twist2& cmd) {
-  if (!std::isfinite(cmd.v) || !std::isfinite(cmd.omega)) {
-    command_ = {};  // a corrupt command means stop, as a real base would get no valid frame
-  } else {
-    command_ = cmd;
+  // A corrupt command means stop, as a real base would get no valid frame.
+  const Twist2 c = std::isfinite(cmd.v) && std::isfinite(cmd.omega) ? cmd : Twist2{};
+  if (config_.response.command_delay > 0.0) {
+    in_flight_.push({time_, c});
+    return;
   }
+  command_ = c;
   command_time_ = time_;
 }
 
@@ -57,8 +61,10 @@ void SimulatedWorld::set_pose(const Pose2& pose) {
     throw std::invalid_argument("set_pose: pose must be finite");
   }
   model_.reset({pose.x, pose.y, wrap_angle(pose.yaw)});
-  odom_pose_ = model_.pose();
+  odometry_.reset(model_.pose());
   command_ = {};
+  in_flight_.clear();
+  sweep_.clear();  // a teleport: the sweep in progress would mix two places
   collision_.reset();
   check_collision();
 }
@@ -89,45 +95,92 @@ void SimulatedWorld::advance(double dt) {
                                 " s is invalid: must be finite and >= 0");
   }
   const double end = time_ + dt;
-  // Events (physics steps, scan instants) are visited in time order so that a scan sees the
-  // world exactly at its own instant, independent of how callers split dt.
+  const double delay = config_.response.command_delay;
+  // Events (physics steps, scan starts and ends, command arrivals, scan deliveries) are visited
+  // in time order so that each happens at its own instant, independent of how callers split dt.
   while (true) {
     if (next_scan_time_ <= time_ + 1e-12) {
-      if (!latest_scan_) latest_scan_.emplace();
-      scan_now(*latest_scan_);
+      begin_scan();
       next_scan_time_ += config_.laser.scan_period;
       continue;
     }
+    if (sweep_.next_delivery() <= time_ + 1e-12) {
+      sweep_.deliver(time_, latest_scan_);
+      continue;
+    }
     if (time_ >= end - 1e-12) break;
-    const double h = std::min({config_.physics_step, end - time_, next_scan_time_ - time_});
-    step(h);
+    double h = std::min({config_.physics_step, end - time_, next_scan_time_ - time_});
+    if (!in_flight_.empty()) h = std::min(h, in_flight_.front().sent + delay - time_);
+    if (sweep_.measuring()) h = std::min(h, sweep_.sweep_end() - time_);
+    h = std::min(h, sweep_.next_delivery() - time_);
+    step(std::max(h, 0.0));
   }
   time_ = std::max(time_, end);
 }
 
-void SimulatedWorld::step(double dt) {
-  const Twist2 target = (collision_ || command_timed_out()) ? Twist2{} : command_;
-  const Pose2 before = model_.pose();
-  if (!collision_) model_.step(target, dt);  // a robot in contact stays put
-  move_people(dt);
-  time_ += dt;
-  integrate_odometry(before, model_.pose());
-  if (!collision_) check_collision();
+void SimulatedWorld::begin_scan() {
+  const LaserTiming& timing = config_.laser_timing;
+  if (!timing.sweep && timing.delivery_latency == 0.0) {  // the ideal laser: at once, now
+    if (!latest_scan_) latest_scan_.emplace();
+    scan_now(*latest_scan_);
+    return;
+  }
+  if (!timing.sweep) {
+    scan_now(sweep_.next_slot());
+    sweep_.commit(time_ + timing.delivery_latency);
+    return;
+  }
+  sweep_.begin(time_, scan_sequence_++);
+  const Pose2 here = laser_pose();
+  sweep_.measure(laser_, time_, here, people_, time_, here, people_);  // the beam at time_
 }
 
-void SimulatedWorld::integrate_odometry(const Pose2& before, const Pose2& after) {
-  const OdometryNoise& n = config_.odometry_noise;
-  const double c = std::cos(before.yaw), s = std::sin(before.yaw);
-  double ds = c * (after.x - before.x) + s * (after.y - before.y);
-  double dyaw = wrap_angle(after.yaw - before.yaw);
-  if (n.linear_stddev > 0.0)
-    ds *= 1.0 + std::normal_distribution<double>(0, n.linear_stddev)(odom_rng_);
-  if (n.angular_stddev > 0.0)
-    dyaw *= 1.0 + std::normal_distribution<double>(0, n.angular_stddev)(odom_rng_);
-  const double mid = odom_pose_.yaw + 0.5 * dyaw;
-  odom_pose_.x += ds * std::cos(mid);
-  odom_pose_.y += ds * std::sin(mid);
-  odom_pose_.yaw = wrap_angle(odom_pose_.yaw + dyaw);
+void SimulatedWorld::step(double dt) {
+  // Commands whose flight is over reach the base at the start of this step (advance() ends a
+  // step at each arrival, so this is their exact arrival instant).
+  const double delay = config_.response.command_delay;
+  while (!in_flight_.empty() && in_flight_.front().sent + delay <= time_ + 1e-12) {
+    command_ = in_flight_.front().command;
+    command_time_ = in_flight_.front().sent + delay;
+    in_flight_.pop();
+  }
+  const Twist2 target = (collision_ || command_timed_out()) ? Twist2{} : command_;
+  const Pose2 before = model_.pose();
+  const bool measuring = sweep_.measuring();
+  Pose2 laser_before;
+  if (measuring) {
+    laser_before = laser_pose();
+    std::copy(people_.begin(), people_.end(), people_before_.begin());
+  }
+  if (!collision_) move_base(target, dt);  // a robot in contact stays put
+  move_people(dt);
+  const double t0 = time_;
+  time_ += dt;
+  odometry_.integrate(before, model_.pose(), dt);
+  if (!collision_) check_collision();
+  if (measuring) {
+    sweep_.measure(laser_, t0, laser_before, people_before_, time_, laser_pose(), people_);
+  }
+}
+
+void SimulatedWorld::move_base(const Twist2& target, double dt) {
+  const double tau = config_.response.velocity_time_constant;
+  if (tau <= 0.0) {
+    model_.step(target, dt);
+    return;
+  }
+  // Each axis' velocity loop: dv/dt = (target − v) / τ, exact over each 1 ms sub-step, and the
+  // model's acceleration limits clip it (a saturated drive).
+  const controller::UnicycleLimits& l = config_.limits;
+  const Twist2 goal{std::clamp(target.v, -l.max_reverse_speed, l.max_forward_speed),
+                    std::clamp(target.omega, -l.max_yaw_rate, l.max_yaw_rate)};
+  const int n = std::max(1, static_cast<int>(std::ceil(dt / 1e-3)));
+  const double h = dt / n;
+  const double k = -std::expm1(-h / tau);  // 1 − e^{−h/τ}
+  for (int i = 0; i < n; ++i) {
+    const Twist2 v = model_.velocity();
+    model_.step({v.v + (goal.v - v.v) * k, v.omega + (goal.omega - v.omega) * k}, h);
+  }
 }
 
 void SimulatedWorld::move_people(double dt) {
@@ -235,8 +288,8 @@ void SimulatedWorld::check_collision() {
 BaseState SimulatedWorld::base_state() const {
   BaseState s;
   s.stamp = time_;
-  s.odom_pose = odom_pose_;
-  s.velocity = model_.velocity();
+  s.odom_pose = odometry_.pose();
+  s.velocity = odometry_.reported_velocity(model_.velocity());
   s.last_command = command_timed_out() ? Twist2{} : command_;
   s.link = LinkState::Ok;
   s.motors_enabled = true;

@@ -32,6 +32,21 @@ controller::UnicycleLimits default_operating_limits() {
   return l;
 }
 
+SimulationConfig SimulationConfig::ideal() {
+  SimulationConfig c;
+  c.response = {.command_delay = 0.0, .velocity_time_constant = 0.0};
+  c.odometry_noise = {};
+  c.odometry_noise.left_wheel_scale_error = 0.0;
+  c.odometry_noise.right_wheel_scale_error = 0.0;
+  c.odometry_noise.wheel_separation_error = 0.0;
+  c.odometry_noise.yaw_drift_rate = 0.0;
+  c.odometry_noise.slip_rate = 0.0;
+  c.odometry_noise.slip_yaw_stddev = 0.0;
+  c.odometry_noise.slip_distance_stddev = 0.0;
+  c.laser_timing = {.sweep = false, .delivery_latency = 0.0};
+  return c;
+}
+
 void SimulationConfig::validate() const {
   const std::string hw = std::to_string(kRmp200MaxSpeed);
   try {
@@ -58,6 +73,33 @@ void SimulationConfig::validate() const {
           odometry_noise.linear_stddev, "", "must be >= 0");
   require(odometry_noise.angular_stddev >= 0.0, "odometry_noise.angular_stddev",
           odometry_noise.angular_stddev, "", "must be >= 0");
+  const OdometryNoise& o = odometry_noise;
+  require(o.left_wheel_scale_error > -0.5 && o.left_wheel_scale_error < 0.5,
+          "odometry_noise.left_wheel_scale_error", o.left_wheel_scale_error, "",
+          "must be in (-0.5, 0.5)");
+  require(o.right_wheel_scale_error > -0.5 && o.right_wheel_scale_error < 0.5,
+          "odometry_noise.right_wheel_scale_error", o.right_wheel_scale_error, "",
+          "must be in (-0.5, 0.5)");
+  require(o.wheel_separation > 0.0, "odometry_noise.wheel_separation", o.wheel_separation, "m",
+          "must be > 0");
+  require(o.wheel_separation_error > -0.5 && o.wheel_separation_error < 0.5,
+          "odometry_noise.wheel_separation_error", o.wheel_separation_error, "",
+          "must be in (-0.5, 0.5)");
+  require(true, "odometry_noise.yaw_drift_rate", o.yaw_drift_rate, "rad/s", "must be finite");
+  require(o.slip_rate >= 0.0, "odometry_noise.slip_rate", o.slip_rate, "1/m", "must be >= 0");
+  require(o.slip_yaw_stddev >= 0.0, "odometry_noise.slip_yaw_stddev", o.slip_yaw_stddev, "rad",
+          "must be >= 0");
+  require(o.slip_distance_stddev >= 0.0, "odometry_noise.slip_distance_stddev",
+          o.slip_distance_stddev, "m", "must be >= 0");
+  // An upper bound keeps the command FIFO (fixed capacity) and the scan queue small.
+  require(response.command_delay >= 0.0 && response.command_delay <= 1.0,
+          "response.command_delay", response.command_delay, "s", "must be in [0, 1]");
+  require(response.velocity_time_constant >= 0.0 && response.velocity_time_constant <= 10.0,
+          "response.velocity_time_constant", response.velocity_time_constant, "s",
+          "must be in [0, 10]");
+  require(laser_timing.delivery_latency >= 0.0 && laser_timing.delivery_latency <= 1.0,
+          "laser_timing.delivery_latency", laser_timing.delivery_latency, "s",
+          "must be in [0, 1]");
   for (std::size_t i = 0; i < people.size(); ++i) {
     const PersonConfig& p = people[i];
     const std::string f = "people[" + std::to_string(i) + "].";

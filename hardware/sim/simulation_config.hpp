@@ -37,10 +37,53 @@ struct PersonConfig {
   Point2 velocity;                ///< [m/s] initial velocity (Bounce)
 };
 
-/// Optional multiplicative odometry drift (default off: odometry equals the true pose).
+/// How the base answers a velocity command: the host→wheel transport delay, then a first-order
+/// velocity lag, then the acceleration limits (docs/hardware.md § Simulator, parameter table).
+/// Defaults are the worst realistic values for an RMP 200 over USB in tractor mode.
+struct BaseResponse {
+  /// [s] from set_command() to the command reaching the base's velocity loop: USB transfer and
+  /// the FTDI latency timer, waiting for the next 100 Hz servo frame, the motor drives. Commands
+  /// wait in a FIFO and apply this much later; the 0.4 s command timeout counts from arrival.
+  double command_delay{0.05};
+  /// [s] time constant of each axis' velocity loop (dv/dt = (target - v) / τ, clipped by the
+  /// acceleration limits); 0 = the velocity slews at the acceleration limit only.
+  double velocity_time_constant{0.15};
+};
+
+/// Wheel odometry as the base reports it, drifting from the true pose the laser sees. Seeded
+/// from SimulationConfig::seed, deterministic. All zero (ideal()) = odometry is the true pose.
 struct OdometryNoise {
   double linear_stddev{0.0};   ///< [-] relative error of each travelled distance increment
   double angular_stddev{0.0};  ///< [-] relative error of each heading increment
+  /// [-] reported / true travel of each wheel, minus 1 (tyre radius, pressure, load). Their mean
+  /// scales distance and yaw; their difference curves a straight path: Δyaw = (e_r − e_l) s / b.
+  double left_wheel_scale_error{-0.02};
+  double right_wheel_scale_error{-0.015};
+  /// [m] wheel separation b the odometry divides by (RMP 200: 0.54 m, devices.md §1.5).
+  double wheel_separation{0.54};
+  /// [-] effective / nominal wheel separation, minus 1 (tyre contact patch, caster scrub):
+  /// scales the yaw of turns only.
+  double wheel_separation_error{0.02};
+  /// [rad/s] yaw bias added to the odometry's heading at all times (gyro bias, moving or not).
+  double yaw_drift_rate{1e-4};
+  /// [1/m] mean rate of wheel-slip events per metre of wheel travel (Poisson in distance).
+  double slip_rate{0.05};
+  double slip_yaw_stddev{0.01};       ///< [rad] heading error of one slip event
+  double slip_distance_stddev{0.01};  ///< [m] distance error of one slip event
+};
+
+/// When and from where the laser sees the world, and when a scan reaches its reader. A scan's
+/// LaserScan::stamp is the world time of its first beam (ranges[0]); beam i is measured at
+/// stamp + i × laser.time_increment() (SCIP: 60 / (SCAN × ARES) per step) from the robot's true
+/// pose at that instant; the scan becomes latest_scan() at
+/// stamp + (beams − 1) × time_increment + delivery_latency.
+struct LaserTiming {
+  /// true: each beam from the true pose at its own time (motion distortion, like the sensor);
+  /// false: the whole scan from the pose at its stamp in one instant (faster, no distortion).
+  bool sweep{true};
+  /// [s] from the last beam to the scan being available to a reader (the sensor's processing,
+  /// USB/Ethernet transfer, driver parsing).
+  double delivery_latency{0.01};
 };
 
 /// Conservative indoor operating limits: 1.0 m/s forward, 0.3 m/s reverse, 1.5 rad/s,
@@ -58,11 +101,18 @@ struct SimulationConfig {
   maps::LaserGeometry laser{maps::LaserGeometry::utm_30lx()};
   maps::LaserNoise laser_noise{};
   OdometryNoise odometry_noise{};
+  BaseResponse response{};
+  LaserTiming laser_timing{};
   std::uint64_t seed{1};  ///< seeds laser and odometry noise
   std::vector<PersonConfig> people;
 
   /// Throws std::invalid_argument naming the first invalid field, its value, unit and rule.
   void validate() const;
+
+  /// The simulator as it was before the realistic models: commands act at once with no lag,
+  /// odometry is the true pose, scans are instantaneous and available at their stamp. Fields
+  /// other than response, laser_timing and odometry_noise keep their defaults.
+  static SimulationConfig ideal();
 };
 
 }  // namespace safenav::hardware::sim

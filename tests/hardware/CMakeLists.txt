@@ -32,6 +32,7 @@ set_tests_properties(hardware.rmp.device_emulator_cli PROPERTIES LABELS hardware
 add_executable(sim_tests
   sim_world_test.cpp
   sim_devices_test.cpp
+  sim_ideal_golden_test.cpp
   priority_inheritance_mutex_test.cpp
 )
 target_link_libraries(sim_tests PRIVATE safenav_hardware GTest::gtest_main GTest::gmock)

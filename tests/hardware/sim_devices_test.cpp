@@ -18,7 +18,7 @@ using ::testing::HasSubstr;
 
 TEST(SimDevices, AdaptersDriveAndObserveOneWorld) {
   const auto map = test::walled_room();
-  auto world = std::make_shared<SharedWorld>(map, SimulationConfig{});
+  auto world = std::make_shared<SharedWorld>(map, SimulationConfig::ideal());
   world->with([](SimulatedWorld& w) { w.set_pose({3.0, 5.0, 0.0}); });
   SimulatedBase base(world);
   SimulatedLaser laser(world);
@@ -47,8 +47,9 @@ TEST(SimDevices, AdaptersDriveAndObserveOneWorld) {
 
 TEST(SimDevices, OdometryDriftIsOptionalAndSeeded) {
   const auto map = test::walled_room();
-  SimulationConfig cfg;
-  cfg.odometry_noise = {0.05, 0.05};
+  SimulationConfig cfg = SimulationConfig::ideal();
+  cfg.odometry_noise.linear_stddev = 0.05;
+  cfg.odometry_noise.angular_stddev = 0.05;
   cfg.seed = 7;
   auto a = std::make_shared<SharedWorld>(map, cfg);
   auto b = std::make_shared<SharedWorld>(map, cfg);

@@ -38,8 +38,10 @@ PersonConfig bouncer(double radius, Point2 start, Point2 velocity) {
   return p;
 }
 
+// These tests check the kinematics, people, collisions and scan geometry with every realistic
+// imperfection off (the delay, lag, odometry and laser timing models: sim_realism_test.cpp).
 SimulationConfig quiet_config() {
-  SimulationConfig c;
+  SimulationConfig c = SimulationConfig::ideal();
   c.laser_noise.range_stddev = 0.0;
   c.laser_noise.dropout_probability = 0.0;
   return c;
