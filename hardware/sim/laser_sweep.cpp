@@ -34,7 +34,8 @@ LaserSweep::LaserSweep(const maps::LaserGeometry& geometry, const maps::LaserNoi
       rng_(seed ^ 0xd1b54a32d192ed03ULL) {
   const int beams = geometry_.beams();
   beam_angle_.reserve(static_cast<std::size_t>(beams));
-  for (int i = 0; i < beams; ++i) beam_angle_.push_back(geometry_.angle_of(geometry_.first_step + i));
+  for (int i = 0; i < beams; ++i)
+    beam_angle_.push_back(geometry_.angle_of(geometry_.first_step + i));
   // Scans in flight at once: the one being measured plus those waiting out the latency.
   const double in_flight = (beams - 1) * dt_beam_ + timing_.delivery_latency;
   const auto slots = static_cast<std::size_t>(std::ceil(in_flight / geometry_.scan_period)) + 2;

@@ -92,14 +92,13 @@ void SimulationConfig::validate() const {
   require(o.slip_distance_stddev >= 0.0, "odometry_noise.slip_distance_stddev",
           o.slip_distance_stddev, "m", "must be >= 0");
   // An upper bound keeps the command FIFO (fixed capacity) and the scan queue small.
-  require(response.command_delay >= 0.0 && response.command_delay <= 1.0,
-          "response.command_delay", response.command_delay, "s", "must be in [0, 1]");
+  require(response.command_delay >= 0.0 && response.command_delay <= 1.0, "response.command_delay",
+          response.command_delay, "s", "must be in [0, 1]");
   require(response.velocity_time_constant >= 0.0 && response.velocity_time_constant <= 10.0,
           "response.velocity_time_constant", response.velocity_time_constant, "s",
           "must be in [0, 10]");
   require(laser_timing.delivery_latency >= 0.0 && laser_timing.delivery_latency <= 1.0,
-          "laser_timing.delivery_latency", laser_timing.delivery_latency, "s",
-          "must be in [0, 1]");
+          "laser_timing.delivery_latency", laser_timing.delivery_latency, "s", "must be in [0, 1]");
   for (std::size_t i = 0; i < people.size(); ++i) {
     const PersonConfig& p = people[i];
     const std::string f = "people[" + std::to_string(i) + "].";

@@ -34,8 +34,7 @@ void WheelOdometry::integrate(const Pose2& before, const Pose2& after, double dt
     dyaw = (right - left) / n.wheel_separation + n.yaw_drift_rate * dt;
     wheel_travel = 0.5 * (std::abs(left) + std::abs(right));
   }
-  if (n.linear_stddev > 0.0)
-    ds *= 1.0 + std::normal_distribution<double>(0, n.linear_stddev)(rng_);
+  if (n.linear_stddev > 0.0) ds *= 1.0 + std::normal_distribution<double>(0, n.linear_stddev)(rng_);
   if (n.angular_stddev > 0.0)
     dyaw *= 1.0 + std::normal_distribution<double>(0, n.angular_stddev)(rng_);
   if (wheel_travel > 0.0 && (to_next_slip_ -= wheel_travel) <= 0.0) {
