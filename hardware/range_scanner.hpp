@@ -14,15 +14,25 @@ namespace safenav::hardware {
 
 /// One scan in the laser frame (REP-103: x forward, angles counter-clockwise), like
 /// sensor_msgs/LaserScan. Invalid returns (sensor error codes, out of range) are +infinity.
+///
+/// Time: `stamp` is when ranges[0] was measured (the first requested step; for a cluster, its
+/// first step), on the host steady clock (the simulator: world time + SharedWorld's offset);
+/// ranges[i] was measured at stamp + i × time_increment, so the sweep ends at
+/// stamp + (ranges.size() − 1) × time_increment. A scan reaches its reader later than that (the
+/// rest of the revolution, transfer, parsing: a UTM-30LX scan is ≥ 28.75 ms old when the
+/// simulator delivers it); its age is the reader's clock minus `stamp`.
 struct LaserScan {
   std::uint64_t sequence{0};    ///< increments by one per scan delivered
-  double stamp{0.0};            ///< [s] host steady clock at the first step
+  double stamp{0.0};            ///< [s] host steady clock when ranges[0] was measured
   double angle_min{0.0};        ///< [rad] angle of ranges[0]
   double angle_increment{0.0};  ///< [rad] between consecutive ranges (cluster included)
   double scan_period{0.0};      ///< [s] between scans
   double range_min{0.0};        ///< [m]
   double range_max{0.0};        ///< [m]
   std::vector<float> ranges;    ///< [m]
+  /// [s] between the measurements of consecutive ranges (cluster included); 0 = every range
+  /// at `stamp` (an instantaneous simulated scan). Last so that existing initialisers hold.
+  double time_increment{0.0};
 };
 
 struct ScannerStatus {

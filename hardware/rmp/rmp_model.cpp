@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "hardware/rmp/status_words.hpp"
+#include "hardware/sim/velocity_lag.hpp"
 
 namespace safenav::hardware::rmp {
 namespace {
@@ -55,6 +56,14 @@ std::unique_ptr<RmpPlant> make_unicycle_plant(const RmpModelParams& params) {
   return std::make_unique<UnicyclePlant>(params);
 }
 
+RmpModelParams RmpModelParams::ideal() {
+  RmpModelParams p;
+  p.command_delay = 0.0;
+  p.velocity_time_constant = 0.0;
+  p.odometry = sim::SimulationConfig::ideal().odometry_noise;
+  return p;
+}
+
 void validate(const RmpModelParams& p) {
   auto positive = [](const char* field, double v, const char* unit) {
     if (!std::isfinite(v) || v <= 0.0) {
@@ -68,6 +77,19 @@ void validate(const RmpModelParams& p) {
   positive("command_timeout", p.command_timeout, "s");
   positive("base_battery_voltage", p.base_battery_voltage, "V");
   positive("ui_battery_voltage", p.ui_battery_voltage, "V");
+  auto in = [](const char* field, double v, double lo, double hi, const char* unit) {
+    if (!std::isfinite(v) || v < lo || v > hi) {
+      std::ostringstream msg;
+      msg << field << " = " << v << " " << unit << " is invalid: must be in [" << lo << ", " << hi
+          << "]";
+      throw std::invalid_argument(msg.str());
+    }
+  };
+  in("command_delay", p.command_delay, 0.0, 1.0, "s");
+  in("velocity_time_constant", p.velocity_time_constant, 0.0, 10.0, "s");
+  sim::SimulationConfig odometry_check = sim::SimulationConfig::ideal();
+  odometry_check.odometry_noise = p.odometry;
+  odometry_check.validate();  // names the field: odometry_noise.<field>
   if (p.initial_mode == OperationalMode::PowerDown) {
     throw std::invalid_argument(
         "initial_mode = power_down is invalid: must be disabled, tractor or balance");
@@ -77,6 +99,7 @@ void validate(const RmpModelParams& p) {
 RmpModel::RmpModel(RmpModelParams params, std::unique_ptr<RmpPlant> plant)
     : params_((validate(params), params)),
       plant_(plant ? std::move(plant) : make_unicycle_plant(params_)),
+      odometry_(params_.odometry, params_.seed),
       mode_(params.initial_mode),
       base_volts_(params.base_battery_voltage),
       ui_volts_(params.ui_battery_voltage) {
@@ -109,7 +132,12 @@ void RmpModel::on_frame(const CanFrame& frame, double t) {
   const auto cmd = decode_command(frame);
   if (!cmd) return;
   ++counters_.commands;
-  command_ = cmd->motion;
+  command_ = cmd->motion;  // 0x0407 echoes it at once: the CU has it; the drives follow later
+  if (params_.command_delay > 0.0) {
+    in_flight_.push({t, motion_from_counts(command_)});
+  } else {
+    acting_ = motion_from_counts(command_);
+  }
   last_command_time_ = t;
   timed_out_ = false;
   if (cmd->config_id != 0) apply_config(cmd->config_id, cmd->parameter);
@@ -179,20 +207,31 @@ void RmpModel::step(double dt, double t) {
     timed_out_ = true;  // "slowed to zero": ramp down at the deceleration limit
     ++counters_.timeouts;
     command_ = {};
+    acting_ = {};
+    in_flight_.clear();
+  }
+  // The velocity loop samples what has got through the drives by the start of this frame.
+  while (!in_flight_.empty() && in_flight_.front().sent + params_.command_delay <= t - dt + 1e-9) {
+    acting_ = in_flight_.front().command;
+    in_flight_.pop();
   }
   const bool driving = mode_ == OperationalMode::Tractor || mode_ == OperationalMode::Balance;
   Twist2 target;
-  if (driving && !timed_out_) {
-    const Twist2 cmd = motion_from_counts(command_);
-    target = {cmd.v * velocity_scale_, cmd.omega * turn_scale_};
-  }
+  if (driving && !timed_out_) target = {acting_.v * velocity_scale_, acting_.omega * turn_scale_};
   const Pose2 before = plant_->pose();
   const Twist2 v_before = plant_->velocity();
-  plant_->step(target, dt);
-  // Distance along the path: the plant slews linearly within a frame, so the mean of the
-  // start and end speeds is exact unless the target is reached part-way (error < a dt^2 / 8).
-  const double ds = 0.5 * (v_before.v + plant_->velocity().v) * dt;
-  const double dyaw = wrap_angle(plant_->pose().yaw - before.yaw);
+  move_plant(target, dt);
+  double ds = 0.0, dyaw = 0.0;
+  if (odometry_.systematic()) {
+    const auto measured = odometry_.measure(before, plant_->pose(), dt);
+    ds = measured.distance;
+    dyaw = measured.yaw;
+  } else {
+    // Distance along the path: the plant slews linearly within a frame, so the mean of the
+    // start and end speeds is exact unless the target is reached part-way (error < a dt^2 / 8).
+    ds = 0.5 * (v_before.v + plant_->velocity().v) * dt;
+    dyaw = wrap_angle(plant_->pose().yaw - before.yaw);
+  }
 
   const double half_track = 0.5 * rmp200::kWheelSeparation;
   fore_aft_counts_ += ds * rmp200::kCountsPerMetre;
@@ -203,9 +242,26 @@ void RmpModel::step(double dt, double t) {
   refresh_status();
 }
 
+void RmpModel::move_plant(const Twist2& target, double dt) {
+  const double tau = params_.velocity_time_constant;
+  if (tau <= 0.0) {
+    plant_->step(target, dt);
+    return;
+  }
+  // dv/dt = (target − v) / τ per axis, exact over 1 ms sub-steps; the plant's acceleration
+  // limits clip it. The target is within the hardware envelope already (scaled counts).
+  const int n = std::max(1, static_cast<int>(std::ceil(dt / 1e-3)));
+  const double h = dt / n;
+  const double k = -std::expm1(-h / tau);
+  for (int i = 0; i < n; ++i) {
+    const Twist2 v = plant_->velocity();
+    plant_->step({sim::lag_toward(v.v, target.v, k), sim::lag_toward(v.omega, target.omega, k)}, h);
+  }
+}
+
 void RmpModel::refresh_status() {
   RawStatus& s = status_;
-  const Twist2 vel = plant_->velocity();
+  const Twist2 vel = odometry_.reported_velocity(plant_->velocity());
   const double half_track = 0.5 * rmp200::kWheelSeparation;
   s.left_wheel_velocity = to_i16((vel.v - vel.omega * half_track) * rmp200::kCountsPerMps);
   s.right_wheel_velocity = to_i16((vel.v + vel.omega * half_track) * rmp200::kCountsPerMps);

@@ -1,8 +1,9 @@
 #pragma once
 // The emulated RMP 200 itself, without I/O: obeys 0x0413 (motion + configuration) and 0x0412,
-// zeroes motion 0.4 s after the last command (ramping down at its deceleration limit),
-// integrates a unicycle with acceleration limits, and produces the wire status of each 10 ms
-// servo frame. Deterministic: the caller supplies time.
+// zeroes motion 0.4 s after the last command (ramping down at its deceleration limit), passes
+// each command to its velocity loop after the drives' delay, follows it with a first-order lag
+// and acceleration limits, reads its odometry through imperfect wheels, and produces the wire
+// status of each 10 ms servo frame. Deterministic: the caller supplies time (and the seed).
 
 #include <cstdint>
 #include <memory>
@@ -13,6 +14,8 @@
 #include "hardware/rmp/command_codec.hpp"
 #include "hardware/rmp/rmp_constants.hpp"
 #include "hardware/rmp/status_codec.hpp"
+#include "hardware/sim/command_fifo.hpp"
+#include "hardware/sim/wheel_odometry.hpp"
 
 namespace safenav::hardware::rmp {
 
@@ -29,6 +32,20 @@ struct RmpModelParams {
   std::uint32_t initial_fore_aft{0};
   std::uint32_t initial_yaw{0};
   std::uint32_t initial_wheels{0};
+  /// [s] from a motion frame's arrival to the base's velocity loop acting on it, beyond the
+  /// emulator's own wait for the next 10 ms servo frame (the real link, pty or CAN, adds its
+  /// own latency): the motor drives. Part of the simulator's 50 ms chain (docs/hardware.md).
+  double command_delay{0.02};
+  /// [s] first-order time constant of the velocity loop (0 = acceleration limits only).
+  double velocity_time_constant{0.15};
+  /// Wheel-scale, wheel-separation, yaw-drift and slip errors of the integrators the base
+  /// reports (the simulator's model and defaults; the multiplicative noise fields are ignored).
+  sim::OdometryNoise odometry{};
+  std::uint64_t seed{1};  ///< slip events
+
+  /// Commands act at once with no lag; the integrators read the true motion (the emulator as it
+  /// was before the realistic models).
+  static RmpModelParams ideal();
 };
 
 /// Throws std::invalid_argument naming the bad field.
@@ -96,9 +113,14 @@ class RmpModel {
   bool apply_config_value(std::uint16_t id, std::uint16_t parameter);
   void refresh_status();
 
+  void move_plant(const Twist2& target, double dt);
+
   RmpModelParams params_;
   RawStatus status_;
   std::unique_ptr<RmpPlant> plant_;
+  sim::WheelOdometry odometry_;
+  sim::CommandFifo in_flight_;  // motion received, not yet at the velocity loop
+  Twist2 acting_;               // [m/s, rad/s] the motion the velocity loop follows
   MotionCounts command_;
   double last_command_time_{-1e9};
   bool timed_out_{true};

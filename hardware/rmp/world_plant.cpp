@@ -23,6 +23,16 @@ Twist2 WorldPlant::velocity() const {
   return world_->with([](const sim::SimulatedWorld& w) { return w.true_velocity(); });
 }
 
+sim::SimulationConfig world_config_for_plant(const RmpModelParams& params,
+                                             sim::SimulationConfig base) {
+  const sim::SimulationConfig ideal = sim::SimulationConfig::ideal();
+  base.limits = rmp200_hardware_limits(params);
+  base.response = ideal.response;
+  base.odometry_noise = ideal.odometry_noise;
+  base.laser_timing = ideal.laser_timing;
+  return base;
+}
+
 controller::UnicycleLimits rmp200_hardware_limits(const RmpModelParams& params) {
   controller::UnicycleLimits l;
   // 1176 / 332 = 3.542 m/s; the simulator caps at its rounded kRmp200MaxSpeed = 3.54 m/s.

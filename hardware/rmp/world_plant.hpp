@@ -30,4 +30,11 @@ class WorldPlant final : public RmpPlant {
 /// accelerations, for a world that stands for the real base rather than for operating limits.
 controller::UnicycleLimits rmp200_hardware_limits(const RmpModelParams& params);
 
+/// A world config for a WorldPlant: the hardware envelope, and the world's own command delay,
+/// velocity lag, odometry errors and laser timing off, because the RmpModel in front of the
+/// plant delays, lags and mis-reads the motion itself (RmpModelParams) and the SCIP emulator
+/// keeps the sensor's schedule. Everything else (laser, noise, people) as `base`.
+sim::SimulationConfig world_config_for_plant(const RmpModelParams& params,
+                                             sim::SimulationConfig base = {});
+
 }  // namespace safenav::hardware::rmp

@@ -395,6 +395,7 @@ class ScipDriver::Session {
     scan.angle_min = params_.angle_of(request_.start_step + 0.5 * (request_.cluster - 1));
     scan.angle_increment = inc * request_.cluster;
     scan.scan_period = params_.scan_period() * (request_.scan_interval + 1);
+    scan.time_increment = params_.scan_period() / params_.ares * request_.cluster;
     scan.range_min = params_.dmin / 1000.0;
     scan.range_max = params_.dmax / 1000.0;
     scan.ranges.resize(frame_.ranges_mm.size());

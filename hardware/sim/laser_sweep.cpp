@@ -46,6 +46,7 @@ LaserSweep::LaserSweep(const maps::LaserGeometry& geometry, const maps::LaserNoi
     s.angle_min = geometry_.angle_min();
     s.angle_increment = geometry_.angle_increment();
     s.scan_period = geometry_.scan_period;
+    s.time_increment = timing_.sweep ? dt_beam_ : 0.0;
     s.range_min = geometry_.range_min;
     s.range_max = geometry_.range_max;
   }
@@ -132,6 +133,7 @@ bool LaserSweep::deliver(double t, std::optional<LaserScan>& latest) {
     out.angle_min = s.angle_min;
     out.angle_increment = s.angle_increment;
     out.scan_period = s.scan_period;
+    out.time_increment = s.time_increment;
     out.range_min = s.range_min;
     out.range_max = s.range_max;
     out.ranges.assign(s.ranges.begin(), s.ranges.end());

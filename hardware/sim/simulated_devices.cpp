@@ -25,6 +25,7 @@ bool SharedWorld::copy_latest_scan(LaserScan* out) const {
   out->angle_min = scan->angle_min;
   out->angle_increment = scan->angle_increment;
   out->scan_period = scan->scan_period;
+  out->time_increment = scan->time_increment;
   out->range_min = scan->range_min;
   out->range_max = scan->range_max;
   out->ranges.assign(scan->ranges.begin(), scan->ranges.end());  // within capacity: no allocation

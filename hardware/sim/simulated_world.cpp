@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hardware/sim/velocity_lag.hpp"
+
 namespace safenav::hardware::sim {
 namespace {
 
@@ -179,7 +181,7 @@ void SimulatedWorld::move_base(const Twist2& target, double dt) {
   const double k = -std::expm1(-h / tau);  // 1 − e^{−h/τ}
   for (int i = 0; i < n; ++i) {
     const Twist2 v = model_.velocity();
-    model_.step({v.v + (goal.v - v.v) * k, v.omega + (goal.omega - v.omega) * k}, h);
+    model_.step({lag_toward(v.v, goal.v, k), lag_toward(v.omega, goal.omega, k)}, h);
   }
 }
 
@@ -312,6 +314,7 @@ void SimulatedWorld::scan_now(LaserScan& out) {
   out.scan_period = g.scan_period;
   out.range_min = g.range_min;
   out.range_max = g.range_max;
+  out.time_increment = 0.0;  // one robot pose for all beams (people still move along the sweep)
 }
 
 }  // namespace safenav::hardware::sim

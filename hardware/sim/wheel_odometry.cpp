@@ -19,7 +19,8 @@ double WheelOdometry::draw_slip_distance() {
   return std::exponential_distribution<double>(noise_.slip_rate)(slip_rng_);
 }
 
-void WheelOdometry::integrate(const Pose2& before, const Pose2& after, double dt) {
+WheelOdometry::Increment WheelOdometry::measure(const Pose2& before, const Pose2& after,
+                                                double dt) {
   const OdometryNoise& n = noise_;
   const double c = std::cos(before.yaw), s = std::sin(before.yaw);
   double ds = c * (after.x - before.x) + s * (after.y - before.y);
@@ -46,6 +47,11 @@ void WheelOdometry::integrate(const Pose2& before, const Pose2& after, double dt
       dyaw += std::normal_distribution<double>(0, n.slip_yaw_stddev)(slip_rng_);
     to_next_slip_ = draw_slip_distance();
   }
+  return {ds, dyaw};
+}
+
+void WheelOdometry::integrate(const Pose2& before, const Pose2& after, double dt) {
+  const auto [ds, dyaw] = measure(before, after, dt);
   const double mid = pose_.yaw + 0.5 * dyaw;
   pose_.x += ds * std::cos(mid);
   pose_.y += ds * std::sin(mid);

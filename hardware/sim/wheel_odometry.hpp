@@ -18,7 +18,15 @@ class WheelOdometry {
 
   /// Places the odometry at `pose` (the set_pose() convention: odom = map there).
   void reset(const Pose2& pose) { pose_ = pose; }
-  /// Integrates the true motion from `before` to `after` over dt [s].
+  /// What the base measures for one true motion increment.
+  struct Increment {
+    double distance{0.0};  ///< [m] forward travel (mean of the wheels)
+    double yaw{0.0};       ///< [rad] heading change
+  };
+  /// The measured increment of the true motion from `before` to `after` over dt [s]; advances
+  /// the noise and slip state but not pose() (the RMP model keeps its own integrators).
+  Increment measure(const Pose2& before, const Pose2& after, double dt);
+  /// measure(), then integrates the increment into pose() (midpoint heading).
   void integrate(const Pose2& before, const Pose2& after, double dt);
   /// The velocity the wheel encoders report for a true velocity (scale errors applied).
   Twist2 reported_velocity(const Twist2& truth) const;

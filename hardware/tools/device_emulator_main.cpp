@@ -101,9 +101,9 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--pose = \"" + pose_text + "\" is invalid: must be x,y,yaw");
     }
     const scip::EmulatedModel model = scip::EmulatedModel::by_name(laser_model);
-    sim::SimulationConfig world_config;
+    // The RMP model delays, lags and mis-reads the motion itself; the world only moves it.
+    sim::SimulationConfig world_config = rmp::world_config_for_plant(rmp_config.model);
     world_config.laser = geometry_for(model);
-    world_config.limits = rmp::rmp200_hardware_limits(rmp_config.model);
     auto world = std::make_shared<sim::SharedWorld>(map, world_config);
     world->with([&](sim::SimulatedWorld& w) { w.set_pose(pose); });
 

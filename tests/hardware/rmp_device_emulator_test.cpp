@@ -40,9 +40,8 @@ float front_range(sim::SharedWorld& world) {
 
 TEST(RmpDeviceEmulator, OneWorldMovesUnderTheDriverAndTheLaserSeesIt) {
   const maps::OccupancyMap map = room();
-  sim::SimulationConfig cfg;
-  RmpModelParams model;
-  cfg.limits = rmp200_hardware_limits(model);
+  RmpModelParams model;  // the realistic base: delay, lag, wheel odometry errors
+  sim::SimulationConfig cfg = world_config_for_plant(model);
   cfg.laser_noise = {};
   auto world = std::make_shared<sim::SharedWorld>(map, cfg);
   const Pose2 start{2.0, 3.0, 0.0};
@@ -74,8 +73,12 @@ TEST(RmpDeviceEmulator, OneWorldMovesUnderTheDriverAndTheLaserSeesIt) {
   const double moved = truth.x - start.x;
   EXPECT_GT(moved, 0.4);
   EXPECT_FALSE(world->with([](const sim::SimulatedWorld& w) { return w.collision().has_value(); }));
-  // odom starts at the driver's first reading; the world started at `start` with yaw 0.
-  EXPECT_NEAR(odom.x, moved, 0.005);
+  // odom starts at the driver's first reading; the world started at `start` with yaw 0. The
+  // base reads its travel through tyres 1.75 % small (the realistic default), end to end.
+  const double scale =
+      1.0 + 0.5 * (model.odometry.left_wheel_scale_error + model.odometry.right_wheel_scale_error);
+  EXPECT_NEAR(odom.x, moved * scale, 0.005);
+  EXPECT_GT(std::abs(odom.x - moved), 0.005) << "the odometry error must show";
   EXPECT_NEAR(odom.y, truth.y - start.y, 0.005);
   // The scan sweeps over the world's recent poses (scan skew), so right after the stop it can
   // still hold poses from the deceleration; once the world has run a sweep at rest it must

@@ -84,7 +84,7 @@ TEST(RmpDriverOdometry, FollowsAnArcCounterClockwise) {
 }
 
 TEST(RmpDriverOdometry, SurvivesIntegratorRollover) {
-  RmpModelParams model;
+  RmpModelParams model = RmpModelParams::ideal();
   model.initial_fore_aft = 0xFFFFFFFFu - 5000;  // wraps after 15 cm
   model.initial_yaw = 0x00000000u + 100;        // wraps below zero when turning right
   Link l("rollover", model);

@@ -189,6 +189,7 @@ class LsrClient {
 struct LsrLink {
   LsrLink() {
     RmpEmulatorConfig ec;
+    ec.model = RmpModelParams::ideal();  // LSR's readings are compared with the ground truth
     ec.pty_link = test::unique_link("lsr");
     emulator = std::make_unique<RmpEmulator>(ec);
     client = std::make_unique<LsrClient>(ec.pty_link);

@@ -52,7 +52,10 @@ inline std::string faults_text(const BaseState& s) {
 
 /// Emulator on a pty symlink + driver opening that symlink.
 struct Link {
-  explicit Link(const std::string& tag, RmpModelParams model = {}, RmpDriverConfig driver = {}) {
+  /// The ideal base by default: these tests check the driver and the protocol against the
+  /// emulator's ground truth (rmp_model_test.cpp checks the realistic model).
+  explicit Link(const std::string& tag, RmpModelParams model = RmpModelParams::ideal(),
+                RmpDriverConfig driver = {}) {
     link = unique_link(tag);
     RmpEmulatorConfig ec;
     ec.pty_link = link;

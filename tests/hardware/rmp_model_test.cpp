@@ -1,5 +1,7 @@
 // The emulated base without I/O, stepped on model time: command timeout and ramp, scales,
-// modes and lockout, integrator reset and wrap, and status encoding by the document's formulas.
+// modes and lockout, integrator reset and wrap, and status encoding by the document's formulas
+// (on the ideal base, RmpModelParams::ideal()); then the realistic defaults: the drives' delay,
+// the velocity lag and the wheel odometry errors, against their analytic responses.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -11,6 +13,7 @@
 #include "hardware/rmp/command_codec.hpp"
 #include "hardware/rmp/rmp_model.hpp"
 #include "hardware/rmp/status_words.hpp"
+#include "hardware/sim/velocity_lag.hpp"
 
 namespace safenav::hardware::rmp {
 namespace {
@@ -29,7 +32,7 @@ double run_for(RmpModel& m, double t0, double seconds) {
 }
 
 TEST(RmpModel, HoldsCommandFor400msThenRampsToZeroAtTheDecelerationLimit) {
-  RmpModelParams p;
+  RmpModelParams p = RmpModelParams::ideal();
   p.linear_acceleration = 1.0;
   RmpModel m(p);
   m.on_frame(encode_command(motion_counts({1.0, 0.0})), 0.0);
@@ -48,7 +51,7 @@ TEST(RmpModel, HoldsCommandFor400msThenRampsToZeroAtTheDecelerationLimit) {
 }
 
 TEST(RmpModel, RefreshedCommandsNeverTimeOut) {
-  RmpModel m;
+  RmpModel m(RmpModelParams::ideal());
   double t = 0.0;
   for (int i = 0; i < 100; ++i) {  // 2 s of 50 Hz commands
     m.on_frame(encode_command(motion_counts({0.5, 0.0})), t);
@@ -59,7 +62,7 @@ TEST(RmpModel, RefreshedCommandsNeverTimeOut) {
 }
 
 TEST(RmpModel, StatusCountsFollowTheDocumentFormulas) {
-  RmpModel m;
+  RmpModel m(RmpModelParams::ideal());
   double t = 0.0;
   for (int i = 0; i < 200; ++i) {
     m.on_frame(encode_command(motion_counts({0.6, 0.4})), t);
@@ -80,7 +83,7 @@ TEST(RmpModel, StatusCountsFollowTheDocumentFormulas) {
 }
 
 TEST(RmpModel, ScalesMultiplyTheCommand) {
-  RmpModel m;
+  RmpModel m(RmpModelParams::ideal());
   m.on_frame(encode_command({}, max_velocity_scale(0.5)), 0.0);
   m.on_frame(encode_command({}, max_turn_scale(0.25)), 0.0);
   EXPECT_DOUBLE_EQ(m.velocity_scale(), 0.5);
@@ -95,7 +98,7 @@ TEST(RmpModel, ScalesMultiplyTheCommand) {
 }
 
 TEST(RmpModel, AccelerationScaleSlowsTheRamp) {
-  RmpModel m;
+  RmpModel m(RmpModelParams::ideal());
   m.on_frame(encode_command({}, max_acceleration_scale(0.5)), 0.0);
   m.on_frame(encode_command(motion_counts({1.0, 0.0})), 0.0);
   run_for(m, 0.0, 0.2);
@@ -103,7 +106,7 @@ TEST(RmpModel, AccelerationScaleSlowsTheRamp) {
 }
 
 TEST(RmpModel, BalanceLockoutRejectsBalanceMode) {
-  RmpModel m;
+  RmpModel m(RmpModelParams::ideal());
   m.on_frame(encode_command({}, balance_lockout(true)), 0.0);
   m.on_frame(encode_command({}, operational_mode(OperationalMode::Balance)), 0.0);
   EXPECT_EQ(m.mode(), OperationalMode::Tractor);
@@ -117,7 +120,7 @@ TEST(RmpModel, BalanceLockoutRejectsBalanceMode) {
 }
 
 TEST(RmpModel, PowerDownDisablesMotors) {
-  RmpModel m;
+  RmpModel m(RmpModelParams::ideal());
   m.on_frame(encode_command({}, operational_mode(OperationalMode::PowerDown)), 0.0);
   m.step(kDt, kDt);
   EXPECT_EQ(m.status().operational_mode, 0);
@@ -125,7 +128,7 @@ TEST(RmpModel, PowerDownDisablesMotors) {
 }
 
 TEST(RmpModel, IntegratorsWrapAt32BitsAndResetOnRequest) {
-  RmpModelParams p;
+  RmpModelParams p = RmpModelParams::ideal();
   p.initial_fore_aft = 0xFFFFFFF0u;
   RmpModel m(p);
   double t = 0.0;
@@ -142,7 +145,7 @@ TEST(RmpModel, IntegratorsWrapAt32BitsAndResetOnRequest) {
 }
 
 TEST(RmpModel, UnknownConfigIsCountedAndIgnored) {
-  RmpModel m;
+  RmpModel m(RmpModelParams::ideal());
   CanFrame f = encode_command({});
   set_slot(f, 2, static_cast<std::uint16_t>(99));
   m.on_frame(f, 0.0);
@@ -151,10 +154,73 @@ TEST(RmpModel, UnknownConfigIsCountedAndIgnored) {
 }
 
 TEST(RmpModel, BadParamsThrowNamingTheField) {
-  RmpModelParams p;
+  RmpModelParams p = RmpModelParams::ideal();
   p.linear_acceleration = -1.0;
   EXPECT_THAT([&] { RmpModel m(p); }, ::testing::ThrowsMessage<std::invalid_argument>(
                                           ::testing::HasSubstr("linear_acceleration = -1 m/s^2")));
+}
+
+TEST(RmpModelRealistic, DefaultsDelayThenLagTheCommandAtTheWheels) {
+  RmpModel m;            // command_delay 20 ms, τ = 0.15 s
+  const double r = 0.1;  // r / τ < 1 m/s²: the pure first-order response
+  m.on_frame(encode_command(motion_counts({r, 0.0})), 0.0);
+  const double target = std::lround(r * 332) / 332.0;
+  double t = 0.0;
+  for (int i = 0; i < 100; ++i) {
+    t += kDt;
+    m.step(kDt, t);
+    EXPECT_EQ(m.status().velocity_command, std::lround(r * 332)) << "0x0407 echoes it at once";
+    // The velocity loop sees the command from the first frame starting at or after 20 ms.
+    const double start = 0.02;
+    const double expected = t <= start + 1e-9 ? 0.0 : target * -std::expm1(-(t - start) / 0.15);
+    if (target - expected > 1.5 * sim::kVelocitySettled) {
+      EXPECT_NEAR(m.velocity().v, expected, 1e-9) << "t = " << t;
+    }
+    if (i % 10 == 9) m.on_frame(encode_command(motion_counts({r, 0.0})), t);
+  }
+  EXPECT_EQ(m.velocity().v, target) << "settled";
+}
+
+TEST(RmpModelRealistic, IntegratorsReadTheMotionThroughTheWheelErrors) {
+  RmpModelParams p;
+  p.odometry.yaw_drift_rate = 0.0;
+  p.odometry.slip_rate = 0.0;
+  RmpModel m(p);
+  double t = 0.0;
+  for (int i = 0; i < 300; ++i) {
+    m.on_frame(encode_command(motion_counts({0.5, 0.0})), t);
+    t = run_for(m, t, 0.01);
+  }
+  const double e_l = p.odometry.left_wheel_scale_error, e_r = p.odometry.right_wheel_scale_error;
+  const double travelled = m.pose().x;  // straight along +x from the origin
+  ASSERT_GT(travelled, 1.0);
+  const RawStatus& s = m.status();
+  // Straight: each wheel reads its own scale; fore/aft is their mean; yaw curls by Δe s / b.
+  EXPECT_NEAR(static_cast<std::int32_t>(s.left_wheel_displacement) / 33215.0, travelled * (1 + e_l),
+              2e-4);
+  EXPECT_NEAR(static_cast<std::int32_t>(s.right_wheel_displacement) / 33215.0,
+              travelled * (1 + e_r), 2e-4);
+  EXPECT_NEAR(static_cast<std::int32_t>(s.fore_aft_displacement) / 33215.0,
+              travelled * (1 + 0.5 * (e_l + e_r)), 1e-4);
+  EXPECT_NEAR(static_cast<std::int32_t>(s.yaw_displacement) / 112644.0 * 2 * std::numbers::pi,
+              travelled * (e_r - e_l) / 0.54, 1e-4);
+  EXPECT_EQ(m.pose().yaw, 0.0) << "the truth goes straight";
+  EXPECT_NE(s.left_wheel_displacement, s.right_wheel_displacement);
+}
+
+TEST(RmpModelRealistic, InvalidResponseValuesAreRejectedWithTheFieldName) {
+  RmpModelParams p;
+  p.command_delay = -0.01;
+  EXPECT_THAT([&] { RmpModel m(p); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                          ::testing::HasSubstr("command_delay")));
+  p = {};
+  p.velocity_time_constant = std::nan("");
+  EXPECT_THAT([&] { RmpModel m(p); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                          ::testing::HasSubstr("velocity_time_constant")));
+  p = {};
+  p.odometry.slip_rate = -1.0;
+  EXPECT_THAT([&] { RmpModel m(p); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                          ::testing::HasSubstr("odometry_noise.slip_rate")));
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "hardware/sim/simulated_world.hpp"
+#include "hardware/sim/velocity_lag.hpp"
 #include "sim_test_map.hpp"
 
 namespace safenav::hardware::sim {
@@ -87,9 +88,19 @@ TEST(SimBaseResponse, StepShowsTheDelayAndTheFirstOrderLag) {
       EXPECT_EQ(s.omega[i], 0.0) << "t = " << t;
       continue;
     }
-    // The lag is integrated exactly over 1 ms sub-steps: the analytic response, to rounding.
-    EXPECT_NEAR(s.v[i], r * -std::expm1(-(t - delay) / tau), 1e-9) << "t = " << t;
-    EXPECT_NEAR(s.omega[i], rw * -std::expm1(-(t - delay) / tau), 1e-9) << "t = " << t;
+    // The lag is integrated exactly over 1 ms sub-steps: the analytic response, to rounding,
+    // until it is within kVelocitySettled of the command, which it then holds exactly.
+    const double decay = std::exp(-(t - delay) / tau);
+    if (r * decay > 1.5 * kVelocitySettled) {
+      EXPECT_NEAR(s.v[i], r * -std::expm1(-(t - delay) / tau), 1e-9) << "t = " << t;
+    } else if (r * decay < 0.5 * kVelocitySettled) {
+      EXPECT_EQ(s.v[i], r) << "settled, t = " << t;
+    }
+    if (rw * decay > 1.5 * kVelocitySettled) {
+      EXPECT_NEAR(s.omega[i], rw * -std::expm1(-(t - delay) / tau), 1e-9) << "t = " << t;
+    } else if (rw * decay < 0.5 * kVelocitySettled) {
+      EXPECT_EQ(s.omega[i], rw) << "settled, t = " << t;
+    }
   }
   double tau_v = 0, d_v = 0, tau_w = 0, d_w = 0;
   fit_first_order(s.t, s.v, r, &tau_v, &d_v);
