@@ -248,7 +248,7 @@ TEST(SimOdometry, DriftOverADrivenSquareMatchesTheClosedForm) {
   EXPECT_NEAR(odom.x, oracle.x, 1e-6);
   EXPECT_NEAR(odom.y, oracle.y, 1e-6);
   EXPECT_NEAR(wrap_angle(odom.yaw - oracle.yaw), 0.0, 1e-9);
-  // ... and it really drifted: about 11 m driven, 2π turned.
+  // ... and it really drifted: 12 m driven, 2π turned.
   EXPECT_GT(std::hypot(odom.x - w.true_pose().x, odom.y - w.true_pose().y), 0.1);
   EXPECT_GT(std::abs(wrap_angle(odom.yaw - w.true_pose().yaw)), 0.1);
 }
