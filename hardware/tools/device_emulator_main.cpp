@@ -90,7 +90,16 @@ int main(int argc, char** argv) {
   app.add_option("--laser-pty", laser_pty, "serve SCIP on a pty symlinked here instead of TCP");
   app.add_option("--duration", duration, "exit after this many seconds (0 = until SIGINT)");
   app.add_option("--status-period", status_period, "print the true pose this often [s]");
+  bool ideal_base = false;
+  app.add_flag("--ideal-base", ideal_base,
+               "RMP without command delay, velocity lag or odometry errors (the old emulator)");
   CLI11_PARSE(app, argc, argv);
+  if (ideal_base) {
+    const rmp::RmpModelParams ideal = rmp::RmpModelParams::ideal();
+    rmp_config.model.command_delay = ideal.command_delay;
+    rmp_config.model.velocity_time_constant = ideal.velocity_time_constant;
+    rmp_config.model.odometry = ideal.odometry;
+  }
 
   try {
     const auto map = safenav::maps::OccupancyMap::load(map_path);

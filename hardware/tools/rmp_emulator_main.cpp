@@ -24,6 +24,7 @@ using safenav::hardware::rmp::OperationalMode;
 using safenav::hardware::rmp::RmpEmulator;
 using safenav::hardware::rmp::RmpEmulatorConfig;
 using safenav::hardware::rmp::RmpFaultConfig;
+using safenav::hardware::rmp::RmpModelParams;
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
@@ -144,7 +145,16 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "exit after this many seconds (0 = run until quit)");
   app.add_option("--status-period", status_period,
                  "print a status line this often [s] (0 = never)");
+  bool ideal_base = false;
+  app.add_flag("--ideal-base", ideal_base,
+               "no command delay, velocity lag or odometry errors (the old emulator)");
   CLI11_PARSE(app, argc, argv);
+  if (ideal_base) {
+    const RmpModelParams ideal = RmpModelParams::ideal();
+    config.model.command_delay = ideal.command_delay;
+    config.model.velocity_time_constant = ideal.velocity_time_constant;
+    config.model.odometry = ideal.odometry;
+  }
   config.use_pty = !no_pty;
   config.model.initial_mode = mode == "balance"    ? OperationalMode::Balance
                               : mode == "disabled" ? OperationalMode::Disabled
