@@ -220,8 +220,19 @@ void drive(SimulatedWorld& w, Twist2 cmd, double t) {
   ASSERT_EQ(w.true_velocity().omega, 0.0);
 }
 
-TEST(SimOdometry, DriftOverADrivenSquareMatchesTheClosedForm) {
-  const double el = -0.02, er = -0.015, eb = 0.02, b = 0.54;
+struct WheelErrors {
+  double left, right, separation;
+};
+
+class SimOdometrySquare : public ::testing::TestWithParam<WheelErrors> {};
+
+// The defaults, and the opposite corner of the tested range (+2 % / −2 %, track −2 %).
+INSTANTIATE_TEST_SUITE_P(Errors, SimOdometrySquare,
+                         ::testing::Values(WheelErrors{-0.02, -0.015, 0.02},
+                                           WheelErrors{0.02, -0.02, -0.02}));
+
+TEST_P(SimOdometrySquare, DriftOverADrivenSquareMatchesTheClosedForm) {
+  const double el = GetParam().left, er = GetParam().right, eb = GetParam().separation, b = 0.54;
   const auto map = test::walled_room();
   SimulatedWorld w(map, odometry_only(el, er, eb));
   const Pose2 start{3.0, 3.0, 0.0};
