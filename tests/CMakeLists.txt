@@ -8,7 +8,7 @@ add_compile_definitions(SAFENAV_SHARED_DIR="${SAFENAV_SHARED_DIR}" SAFENAV_SOURC
 # The Debian python3 that owns python3-cvxopt and python3-numpy (not whatever python3 is on PATH).
 set(SAFENAV_DEBIAN_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with python3-cvxopt")
 
-foreach(area lint controller maps hardware server web fuzz)
+foreach(area lint controller maps hardware server recording web fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

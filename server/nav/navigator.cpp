@@ -474,6 +474,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   f.control_status = controller::to_string(out.status);
   f.qp_solve_us = out.solve_time_us;
   f.V1 = out.V1;
+  f.V2 = out.V2;
   f.min_clearance = out.min_clearance;
   f.z_safe = cp.z_safe;
   f.robot_radius = cp.robot_radius;

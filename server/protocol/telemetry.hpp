@@ -47,6 +47,7 @@ struct TelemetryFrame {
   const char* control_status{"none"};  ///< static string from the controller status
   double qp_solve_us{0.0};             ///< [us]
   double V1{0.0};
+  double V2{0.0};  ///< steering CLF of the active mode (Foxglove and recordings; not in v1 state)
   double min_clearance{0.0};  ///< [m] +inf when no obstacle row
   double z_safe{0.0};         ///< [m]
   double robot_radius{0.0};   ///< [m]

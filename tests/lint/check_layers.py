@@ -24,18 +24,22 @@ ALLOWED = {
     "server/params": ["controller"],
     "server/protocol": ["controller", "server/params"],
     "server/nav": ["controller", "maps", "hardware", "server/params", "server/protocol"],
+    # MCAP writer (needs nothing) and the Foxglove encoding of a TelemetryFrame and the map.
+    "server/recording": ["controller", "maps", "server/params", "server/protocol"],
     "server/runtime": ["controller", "maps", "hardware", "server/params", "server/protocol",
-                       "server/nav", "server/security", "server/logging"],
+                       "server/nav", "server/security", "server/logging", "server/recording"],
     "server/api": ["controller", "maps", "hardware", "server/params", "server/protocol",
-                   "server/nav", "server/runtime", "server/security", "server/logging"],
+                   "server/nav", "server/runtime", "server/security", "server/logging",
+                   "server/recording"],
     "server/mission": ["controller", "maps", "hardware", "server/params", "server/protocol",
-                       "server/nav", "server/runtime", "server/security", "server/logging"],
+                       "server/nav", "server/runtime", "server/security", "server/logging",
+                       "server/recording"],
     "server/tools": ["controller", "controller/tools", "maps", "hardware", "server/params",
                      "server/protocol", "server/nav", "server/runtime", "server/mission"],
     # main.cpp: the process, which may use every folder of server/.
     "server": ["controller", "maps", "hardware", "server/params", "server/protocol",
                "server/nav", "server/runtime", "server/api", "server/security",
-               "server/logging"],
+               "server/logging", "server/recording"],
 }
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.M)
 

@@ -1,0 +1,126 @@
+// The recording library's pure parts (CRC-32, base64, the Foxglove encoding) and the
+// Recorder's queue contract (bounded, drops counted, a push never waits for the disk).
+// The MCAP files themselves are checked by an independent reader: mcap_read.test.mjs.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "server/recording/crc32.hpp"
+#include "server/recording/foxglove_encode.hpp"
+#include "server/recording/foxglove_schemas.hpp"
+#include "server/recording/recorder.hpp"
+
+using namespace safenav;
+using nlohmann::json;
+
+TEST(Crc32, MatchesTheStandardCheckValue) {
+  EXPECT_EQ(recording::crc32("123456789", 9), 0xCBF43926u);
+  EXPECT_EQ(recording::crc32("", 0), 0u);
+  // Incremental == one shot.
+  auto s = recording::crc32_update(recording::kCrc32Init, "1234", 4);
+  s = recording::crc32_update(s, "56789", 5);
+  EXPECT_EQ(recording::crc32_final(s), 0xCBF43926u);
+}
+
+TEST(Base64, Rfc4648Vectors) {
+  EXPECT_EQ(recording::base64("", 0), "");
+  EXPECT_EQ(recording::base64("f", 1), "Zg==");
+  EXPECT_EQ(recording::base64("fo", 2), "Zm8=");
+  EXPECT_EQ(recording::base64("foo", 3), "Zm9v");
+  EXPECT_EQ(recording::base64("foobar", 6), "Zm9vYmFy");
+  const unsigned char neg[] = {0xFF, 0x00, 0x9C};  // int8 -1, 0, 100 -> bytes
+  EXPECT_EQ(recording::base64(neg, 3), "/wCc");
+}
+
+TEST(Schemas, EveryTopicHasATitledJsonSchema) {
+  for (const auto& t : recording::topics()) {
+    const json s = json::parse(recording::schema_of(t.topic));
+    EXPECT_EQ(s.at("title"), t.schema_name) << t.name;
+    EXPECT_EQ(s.at("type"), "object");
+    EXPECT_FALSE(s.at("required").empty());
+  }
+  EXPECT_EQ(recording::spec_of(recording::Topic::Scan).name, std::string("/scan"));
+}
+
+server::TelemetryFrame frame() {
+  server::TelemetryFrame f;
+  f.seq = 7;
+  f.t = 1.5;
+  f.pose = {2.0, 1.0, M_PI / 2};
+  f.laser_pose = {2.0, 1.3, M_PI / 2};  // 0.3 m ahead of base_link along its heading (+y)
+  f.scan_seq = 3;
+  f.scan_angle_min = -1.0;
+  f.scan_angle_increment = 0.5;
+  f.beam_count = 5;
+  f.ranges[0] = 1.0f;
+  f.ranges[1] = INFINITY;
+  f.obstacle_count = 1;
+  f.obstacles[0] = {4.0, 1.0, 0.1, 0.0, 0.0};
+  f.robot_radius = 0.3;
+  f.z_safe = 0.2;
+  f.min_clearance = INFINITY;
+  return f;
+}
+
+TEST(Encode, TimeStampsAreEpochPlusFrameTime) {
+  EXPECT_EQ(recording::frame_time_ns(1000, 1.5), 1000 + 1'500'000'000ull);
+  const json m = recording::robot_pose_message(frame(), 3'000'000'001ull);
+  EXPECT_EQ(m["timestamp"]["sec"], 3);
+  EXPECT_EQ(m["timestamp"]["nsec"], 1);
+  EXPECT_NEAR(m["pose"]["orientation"]["z"].get<double>(), std::sin(M_PI / 4), 1e-12);
+}
+
+TEST(Encode, ScanIsInTheLaserFrameAndTfHasTheMounting) {
+  const auto f = frame();
+  const json scan = recording::scan_message(f, 0);
+  EXPECT_EQ(scan["frame_id"], "laser");
+  EXPECT_DOUBLE_EQ(scan["end_angle"].get<double>(), 1.0);  // -1 + 4 * 0.5
+  EXPECT_EQ(scan["ranges"].size(), 5u);
+  EXPECT_EQ(scan["ranges"][1], 0.0);  // no return
+  const json tf = recording::tf_message(f, 0);
+  ASSERT_EQ(tf["transforms"].size(), 3u);
+  EXPECT_EQ(tf["transforms"][0]["parent_frame_id"], "map");
+  EXPECT_EQ(tf["transforms"][0]["child_frame_id"], "odom");
+  EXPECT_EQ(tf["transforms"][2]["child_frame_id"], "laser");
+  EXPECT_NEAR(tf["transforms"][2]["translation"]["x"].get<double>(), 0.3, 1e-12);
+  EXPECT_NEAR(tf["transforms"][2]["translation"]["y"].get<double>(), 0.0, 1e-12);
+}
+
+TEST(Encode, SceneDrawsTheBarrierCircleAtRPlusRhoPlusZsafe) {
+  const json scene = recording::scene_message(frame(), 0);
+  const json& obstacles = scene["entities"][1];
+  EXPECT_EQ(obstacles["id"], "obstacles");
+  ASSERT_EQ(obstacles["cylinders"].size(), 1u);
+  const json& p = obstacles["lines"][0]["points"][0];  // angle 0: (cx + r, cy)
+  EXPECT_NEAR(p["x"].get<double>(), 4.0 + 0.1 + 0.3 + 0.2, 1e-12);
+  const json c = recording::controller_message(frame(), 0);
+  EXPECT_TRUE(c["clearance"].is_null());  // +inf: no obstacle row in range
+}
+
+TEST(Recorder, FullQueueDropsAndCountsWithoutWaiting) {
+  const auto dir = std::filesystem::temp_directory_path() / "safenav_recorder_test";
+  std::filesystem::create_directories(dir);
+  recording::RecorderConfig cfg;
+  cfg.file = dir / "drops.mcap";
+  cfg.queue_capacity = 4;
+  recording::Recorder rec(cfg);
+  const auto f = frame();
+  const auto t0 = std::chrono::steady_clock::now();
+  int refused = 0;
+  for (int i = 0; i < 2000; ++i) refused += rec.record_frame(f, 1000u + i) ? 0 : 1;
+  const double per_push_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() /
+      2000;
+  rec.stop();
+  const auto st = rec.stats();
+  EXPECT_GT(refused, 0);
+  EXPECT_EQ(st.dropped, static_cast<std::uint64_t>(refused));
+  EXPECT_EQ(st.accepted + st.dropped, 2000u);
+  EXPECT_LT(per_push_us, 200.0);  // a copy and a push, never a write
+  EXPECT_GT(std::filesystem::file_size(cfg.file), 8u);
+  EXPECT_FALSE(rec.record_frame(f, 1));  // after stop
+}
