@@ -11,9 +11,12 @@
 #include <memory>
 
 #include "server/api/access_gate.hpp"
+#include "server/api/replay_server.hpp"
 #include "server/api/ws_server.hpp"
 #include "server/logging/audit_log.hpp"
 #include "server/logging/run_log.hpp"
+#include "server/recording/foxglove_encode.hpp"
+#include "server/recording/recorder.hpp"
 #include "server/runtime/runtime.hpp"
 #include "server/runtime/runtime_config.hpp"
 #include "server/security/access_controller.hpp"
@@ -41,7 +44,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> params;
   std::vector<double> initial_pose;
   std::string log_level = "info";
-  std::string tokens_file, tls_cert, tls_key, log_dir;
+  std::string tokens_file, tls_cert, tls_key, log_dir, record_dir, replay_file;
   app.add_option("--config", config_file, "YAML config file (options below override it)")
       ->check(CLI::ExistingFile);
   app.add_option("--map", map, "map YAML (ROS map_server format); default: the bundled map");
@@ -73,10 +76,37 @@ int main(int argc, char** argv) {
   app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
   app.add_option("--log-dir", log_dir,
                  "folder for the run log (JSON lines with the audit trail); default: none");
+  app.add_option("--record", record_dir,
+                 "folder for an MCAP recording of this run (every Foxglove topic plus commands "
+                 "and parameter changes; opens in Foxglove / Lichtblick); default: none");
+  app.add_option("--replay", replay_file,
+                 "play an MCAP recording back through the Foxglove WebSocket protocol at real "
+                 "time on 127.0.0.1 (no robot, no devices); starts when a client subscribes")
+      ->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
 
   try {
     spdlog::set_level(spdlog::level::from_str(log_level));
+    if (!replay_file.empty()) {
+      ReplayConfig replay;
+      replay.file = replay_file;
+      replay.port = port >= 0 ? port : 8080;
+      ReplayServer server(replay);
+      static ReplayServer* g_replay = nullptr;
+      g_replay = &server;
+      auto stop = [](int) {
+        if (g_replay != nullptr) g_replay->request_stop();
+      };
+      std::signal(SIGINT, stop);
+      std::signal(SIGTERM, stop);
+      std::signal(SIGPIPE, SIG_IGN);
+      std::cout << "safenav: replaying " << replay_file
+                << " (Foxglove WebSocket ws://127.0.0.1:" << server.port() << "/)" << std::endl;
+      std::cout << "safenav: open http://127.0.0.1:" << server.port() << "/" << std::endl;
+      server.run();
+      g_replay = nullptr;
+      return 0;
+    }
     RuntimeConfig rc;
     NetworkConfig nc;
     nc.web_root = SAFENAV_WEB_ROOT;
@@ -135,6 +165,25 @@ int main(int argc, char** argv) {
     server.set_access(&gate);
     server.set_run_log(run_log.get());
     runtime.set_wake([&server] { server.wake(); });
+    std::unique_ptr<safenav::recording::Recorder> recorder;
+    if (!record_dir.empty()) {
+      safenav::recording::RecorderConfig rcfg;
+      rcfg.file = safenav::recording::recording_file_in(record_dir);
+      recorder = std::make_unique<safenav::recording::Recorder>(rcfg);
+      server.set_recorder(recorder.get());
+      // Every command that reaches the Runtime (WebSocket or HTTP, accepted or refused), on the
+      // lws thread: one non-waiting push each.
+      runtime.set_audit_hook([rec = recorder.get()](const SessionInfo& session, const Command& cmd,
+                                                    const Reply& reply) {
+        const std::uint64_t ns = safenav::recording::unix_now_ns();
+        rec->record_message(safenav::recording::Topic::Commands,
+                            safenav::recording::command_message(
+                                session.id, session.role, to_string(cmd.op), reply.ok,
+                                reply.message, safenav::recording::command_fields(cmd), ns),
+                            ns);
+      });
+      std::cout << "safenav: recording to " << recorder->file().string() << std::endl;
+    }
     g_server = &server;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -150,7 +199,16 @@ int main(int argc, char** argv) {
     g_server = nullptr;
     server.set_access(nullptr);  // the gate dies before the server's sockets do
     server.set_run_log(nullptr);
+    server.set_recorder(nullptr);
     runtime.stop();
+    if (recorder) {
+      recorder->stop();
+      const auto st = recorder->stats();
+      spdlog::info(
+          "safenav: recorded {} messages in {} chunks ({} bytes) to {}; {} dropped, {} write "
+          "errors",
+          st.messages, st.chunks, st.bytes, recorder->file().string(), st.dropped, st.write_errors);
+    }
     spdlog::info("safenav: stopped");
     return 0;
   } catch (const std::exception& e) {

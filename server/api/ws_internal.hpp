@@ -18,6 +18,9 @@
 namespace safenav::logging {
 class RunLog;
 }
+namespace safenav::recording {
+class Recorder;
+}
 
 namespace safenav::server {
 
@@ -69,6 +72,7 @@ struct WsPss {
 };
 
 class AccessGate;
+struct FoxgloveState;  // foxglove_session.cpp
 
 struct WsServer::Impl {
   Impl(Runtime& rt, WsServerConfig cfg) : runtime(rt), config(std::move(cfg)) {}
@@ -95,6 +99,14 @@ struct WsServer::Impl {
   std::uint64_t frame_seq{0};  ///< seq of the frame in state_with_scan / state_no_scan
   std::uint64_t frame_scan_seq{0};
 
+  // Foxglove protocol and MCAP recording (foxglove_session.cpp, recording_tap.cpp).
+  std::shared_ptr<FoxgloveState> foxglove;
+  recording::Recorder* recorder{nullptr};  ///< null = not recording
+  std::uint64_t recorded_map_version{~0ull};
+  /// Unix time [ns] of frame time 0, fixed at the first frame: the time stamps of every
+  /// Foxglove message, live and recorded.
+  std::uint64_t epoch_ns{0};
+
   // lws keeps pointers into these for the context's lifetime.
   std::string web_root;
   std::string uplot_root;
@@ -112,6 +124,10 @@ struct WsServer::Impl {
   /// Appends events and (at most every kRunLogStatePeriod) a state summary to the run log.
   void log_run(const std::vector<std::string>& notices, SteadyClock::time_point now);
 };
+
+/// Hands the newest frame, events, parameter changes and map changes to the recorder
+/// (recording_tap.cpp); called from on_wake.
+void record_on_wake(WsServer::Impl& im, const std::vector<std::string>& notices, bool fresh);
 
 /// The WebSocket protocol callback (ws_session.cpp).
 int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std::size_t len);

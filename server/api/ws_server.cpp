@@ -7,9 +7,11 @@
 #include <stdexcept>
 
 #include "server/api/access_gate.hpp"
+#include "server/api/foxglove_session.hpp"
 #include "server/api/ws_internal.hpp"
 #include "server/logging/run_log.hpp"
 #include "server/protocol/protocol.hpp"
+#include "server/recording/foxglove_encode.hpp"
 #include "server/runtime/runtime.hpp"
 
 namespace safenav::server {
@@ -70,6 +72,13 @@ WsServer::WsServer(Runtime& runtime, WsServerConfig config)
   im.protocols.push_back({"http-api", http_callback, sizeof(HttpPss), 0, 0, nullptr, 0});
   im.protocols.push_back({protocol::kWsSubprotocol, ws_callback, sizeof(WsPss),
                           protocol::kMaxClientMessageBytes, 0, nullptr, 0});
+  // Foxglove / Lichtblick: the same protocol under its current and its older name (clients
+  // ask for one or both; accepting only one broke clients of other bridges).
+  im.foxglove = make_foxglove_state();
+  for (const char* name : {kFoxgloveSubprotocol, kFoxgloveLegacySubprotocol}) {
+    im.protocols.push_back({name, foxglove_callback, foxglove_pss_size(),
+                            protocol::kMaxClientMessageBytes, 0, nullptr, 0});
+  }
   im.protocols.push_back({nullptr, nullptr, 0, 0, 0, nullptr, 0});
 
   im.mimetypes.push_back({nullptr, nullptr, ".mjs", "text/javascript"});
@@ -164,6 +173,8 @@ void WsServer::set_access(AccessGate* gate) { impl_->access = gate; }
 
 void WsServer::set_run_log(logging::RunLog* log) { impl_->run_log = log; }
 
+void WsServer::set_recorder(recording::Recorder* recorder) { impl_->recorder = recorder; }
+
 void WsServer::Impl::log_run(const std::vector<std::string>& notices, SteadyClock::time_point now) {
   for (const auto& n : notices) {
     auto event = nlohmann::json::parse(n, nullptr, false);
@@ -238,6 +249,11 @@ void WsServer::Impl::on_wake() {
   const bool fresh = runtime.read_telemetry(&telemetry_seen, frame.get());
   const auto now = SteadyClock::now();
   if (run_log != nullptr) log_run(notices, now);
+  if (fresh && epoch_ns == 0) {
+    epoch_ns = recording::unix_now_ns() - recording::frame_time_ns(0, frame->t);
+  }
+  record_on_wake(*this, notices, fresh);
+  foxglove_on_wake(*this, notices, fresh);
   if (!fresh) return;
   const double runtime_period_s = frame->loop_period_ms * 1e-3;
   bool any_due = false;

@@ -1,8 +1,9 @@
 #pragma once
 // The libwebsockets front end: one thread (the one calling run()) owns every socket. It serves
 // web/ and /vendor/uplot/ through file mounts, the HTTP API (/api/v1, http_api.cpp) and the
-// WebSocket protocol "safenav.v1" on /ws (ws_session.cpp). Other threads only call wake() or
-// request_stop(), which go through lws_cancel_service().
+// WebSocket protocol "safenav.v1" on /ws (ws_session.cpp), and the Foxglove WebSocket
+// protocol ("foxglove.sdk.v1" / "foxglove.websocket.v1", foxglove_session.cpp) on the same port.
+// Other threads only call wake() or request_stop(), which go through lws_cancel_service().
 
 #include <atomic>
 #include <cstdint>
@@ -12,6 +13,9 @@
 
 namespace safenav::logging {
 class RunLog;
+}
+namespace safenav::recording {
+class Recorder;
 }
 
 namespace safenav::server {
@@ -62,6 +66,10 @@ class WsServer {
   /// Before run(): events and the state (at kRunLogStateHz) go to this run log, next to the
   /// audit records. It must outlive run(); null = no run log.
   void set_run_log(logging::RunLog* log);
+
+  /// Before run(): every frame, event, command outcome and parameter change is also handed to
+  /// this MCAP recorder (never waiting for it). It must outlive run(); null = no recording.
+  void set_recorder(recording::Recorder* recorder);
 
   struct Impl;
 

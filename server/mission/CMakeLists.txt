@@ -6,7 +6,8 @@ add_library(safenav_mission STATIC
   api_client.cpp
 )
 target_link_libraries(safenav_mission
-  PUBLIC safenav_runtime safenav_nav safenav_server_protocol nlohmann_json::nlohmann_json
+  PUBLIC safenav_runtime safenav_nav safenav_recording safenav_server_protocol
+         nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp PkgConfig::LWS spdlog::spdlog)
 
 add_executable(safenav-mission mission_main.cpp)

@@ -16,6 +16,8 @@
 #include "maps/roadmap_planner.hpp"
 #include "server/nav/navigator.hpp"
 #include "server/nav/planner_worker.hpp"
+#include "server/recording/foxglove_encode.hpp"
+#include "server/recording/recorder.hpp"
 #include "server/runtime/devices.hpp"
 
 namespace safenav::server {
@@ -230,6 +232,21 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   const double dt = options.period;
   double t = 0.0;
   Twist2 last_command;
+  recording::Recorder* const rec = options.recorder;
+  auto stamp = [&] { return recording::frame_time_ns(options.record_epoch_ns, t); };
+  // What the mission did, as a live server records a client's commands.
+  auto record_command = [&](const Command& c, bool ok, const std::string& message) {
+    if (rec == nullptr) return;
+    rec->record_message(recording::Topic::Commands,
+                        recording::command_message("mission", "operator", to_string(c.op), ok,
+                                                   message, recording::command_fields(c), stamp()),
+                        stamp());
+  };
+  if (rec != nullptr) {
+    rec->record_map(std::shared_ptr<const maps::OccupancyMap>(&map, [](const auto*) {}), stamp());
+    rec->record_message(recording::Topic::Params,
+                        recording::params_message(table.values(params), stamp()), stamp());
+  }
   auto cycle = [&] {
     world.advance(dt);
     t += dt;
@@ -252,7 +269,14 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
       std::snprintf(line, sizeof line, "t=%.2f s %s: %s", event.t, to_string(event.level),
                     event.message.c_str());
       report.events.emplace_back(line);
+      if (rec != nullptr) {
+        const auto ns = recording::frame_time_ns(options.record_epoch_ns, event.t);
+        rec->record_message(
+            recording::Topic::Events,
+            recording::log_message(to_string(event.level), event.message.c_str(), ns), ns);
+      }
     }
+    if (rec != nullptr) rec->record_frame(*frame, stamp());
     last_command = cmd;
   };
 
@@ -269,6 +293,16 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     if (step.kind == MissionStep::Kind::Params) {
       ServerParams next;
       const ParamUpdate update = table.apply(params, step.values, &next);
+      if (rec != nullptr) {
+        Command c;
+        c.op = Op::SetParams;
+        c.values = step.values;
+        record_command(c, update.ok, update.message);
+        if (update.ok) {
+          rec->record_message(recording::Topic::Params,
+                              recording::params_message(table.values(next), stamp()), stamp());
+        }
+      }
       if (!update.ok) {
         report.message = "params step refused: " + update.message;
         report.end = MissionEnd::Refused;
@@ -287,6 +321,12 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     cmd.op = NavOp::Goal;
     cmd.pose = step.goal;
     nav.handle(cmd, t);
+    if (rec != nullptr) {
+      Command c;
+      c.op = Op::Goal;
+      c.pose = step.goal;
+      record_command(c, true, "");
+    }
     GoalReport g;
     g.goal = step.goal;
     g.min_map_clearance_m = INFINITY;

@@ -13,6 +13,10 @@
 #include "maps/occupancy_map.hpp"
 #include "server/params/server_params.hpp"
 
+namespace safenav::recording {
+class Recorder;
+}
+
 namespace safenav::server {
 
 struct MissionStep {
@@ -110,6 +114,10 @@ struct OfflineOptions {
   std::string laser_model{"UTM-30LX"};
   Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};
   bool record_trace{false};  ///< fill MissionReport::trace (allocates per cycle)
+  /// MCAP recording of the run (every cycle's frame, the map, events, goals and parameter
+  /// steps), time stamped `record_epoch_ns` + simulated time. Null = none.
+  recording::Recorder* recorder{nullptr};
+  std::uint64_t record_epoch_ns{0};
 };
 
 /// Runs the mission on `map` in simulated time.

@@ -14,6 +14,8 @@
 #include "server/mission/api_client.hpp"
 #include "server/mission/mission.hpp"
 #include "server/mission/mission_live.hpp"
+#include "server/recording/foxglove_encode.hpp"
+#include "server/recording/recorder.hpp"
 #include "server/runtime/runtime_config.hpp"
 
 namespace {
@@ -41,7 +43,8 @@ void write_trace(const OfflineTrace& trace, const std::string& file) {
 
 MissionReport run_offline_file(const Mission& mission, const std::string& map, unsigned seed,
                                const std::string& laser_model, bool trace,
-                               const std::vector<std::string>& params, nlohmann::json* extra) {
+                               const std::vector<std::string>& params,
+                               safenav::recording::Recorder* recorder, nlohmann::json* extra) {
   const std::filesystem::path map_path = !map.empty() ? std::filesystem::path(map)
                                          : mission.map.has_value()
                                              ? *mission.map
@@ -51,6 +54,8 @@ MissionReport run_offline_file(const Mission& mission, const std::string& map, u
   options.seed = seed;
   options.laser_model = laser_model;
   options.record_trace = trace;
+  options.recorder = recorder;
+  options.record_epoch_ns = safenav::recording::unix_now_ns();
   apply_param_overrides(params, &options.params);
   (*extra)["mode"] = "offline";
   (*extra)["map"] = map_path.string();
@@ -92,7 +97,7 @@ int main(int argc, char** argv) {
       "it prints)\n"
       "Exit status: 0 all goals reached, 1 mission failed (goal, refusal, emergency stop), 2 bad "
       "input, 3 connection failed or lost."};
-  std::string mission_file, map, report_file, trace_file, laser_model = "UTM-30LX";
+  std::string mission_file, map, report_file, trace_file, record_dir, laser_model = "UTM-30LX";
   bool offline = false;
   std::string server, token, ca_file;
   bool allow_self_signed = false;
@@ -121,6 +126,10 @@ int main(int argc, char** argv) {
   app.add_option("--trace", trace_file,
                  "offline: write every control cycle (pose, command, mode, clearances) as CSV")
       ->excludes(server_opt);
+  app.add_option("--record", record_dir,
+                 "offline: write the run as MCAP into this folder (the topics a live safenav "
+                 "records; opens in Foxglove / Lichtblick)")
+      ->excludes(server_opt);
   app.add_option("--param", params, "NAME=VALUE parameter override (offline, repeatable)")
       ->excludes(server_opt);
   app.add_option("--seed", seed, "roadmap and simulator seed (offline)")->excludes(server_opt);
@@ -140,10 +149,27 @@ int main(int argc, char** argv) {
     ApiClientOptions client_options;
     client_options.ca_file = ca_file;
     client_options.allow_self_signed = allow_self_signed;
+    std::unique_ptr<safenav::recording::Recorder> recorder;
+    if (!record_dir.empty()) {
+      safenav::recording::RecorderConfig rcfg;
+      rcfg.file = safenav::recording::recording_file_in(record_dir);
+      rcfg.drop_when_full = false;  // simulated time: wait for the disk rather than drop
+      recorder = std::make_unique<safenav::recording::Recorder>(rcfg);
+    }
     const MissionReport report =
-        offline
-            ? run_offline_file(mission, map, seed, laser_model, !trace_file.empty(), params, &extra)
-            : run_server(mission, server, token, client_options, &extra);
+        offline ? run_offline_file(mission, map, seed, laser_model, !trace_file.empty(), params,
+                                   recorder.get(), &extra)
+                : run_server(mission, server, token, client_options, &extra);
+    if (recorder) {
+      recorder->stop();
+      const auto st = recorder->stats();
+      extra["recording"] = {{"file", recorder->file().string()},
+                            {"messages", st.messages},
+                            {"chunks", st.chunks},
+                            {"bytes", st.bytes},
+                            {"dropped", st.dropped},
+                            {"write_errors", st.write_errors}};
+    }
     if (!trace_file.empty()) write_trace(report.trace, trace_file);
     nlohmann::json j = to_json(report);
     j.update(extra);

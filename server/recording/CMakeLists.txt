@@ -8,6 +8,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_library(safenav_recording STATIC
   crc32.cpp
   mcap_writer.cpp
+  mcap_reader.cpp
   foxglove_schemas.cpp
   foxglove_encode.cpp
   recorder.cpp

@@ -439,6 +439,10 @@ void Runtime::drain_notices(std::vector<std::string>* out) {
   }
 }
 
+std::shared_ptr<const maps::OccupancyMap> Runtime::map() const { return impl_->planner->map(); }
+
+std::uint64_t Runtime::map_version() const { return impl_->planner->map_version(); }
+
 std::shared_ptr<const std::vector<std::uint8_t>> Runtime::map_png() const {
   std::lock_guard lock(impl_->png_mutex);
   const auto v = impl_->planner->map_version();

@@ -16,6 +16,10 @@
 #include "server/protocol/telemetry.hpp"
 #include "server/runtime/runtime_config.hpp"
 
+namespace safenav::maps {
+class OccupancyMap;
+}
+
 namespace safenav::server {
 
 /// The answer to one command: an ack (result) or an error.
@@ -77,6 +81,9 @@ class Runtime {
   bool read_telemetry(std::uint64_t* seen, TelemetryFrame* out) const;
   /// Appends serialised notices (events, params and map broadcasts) produced since last call.
   void drain_notices(std::vector<std::string>* out);
+  /// The current map (immutable, shared) and its version (bumped by every load).
+  std::shared_ptr<const maps::OccupancyMap> map() const;
+  std::uint64_t map_version() const;
   /// PNG of the current map (grey: free 254, occupied 0, unknown 205).
   std::shared_ptr<const std::vector<std::uint8_t>> map_png() const;
 

@@ -19,4 +19,12 @@ if(SAFENAV_NODE)
   set_tests_properties(recording.mcap_core_reader PROPERTIES
     LABELS "recording;web" TIMEOUT 120
     ENVIRONMENT "${_env}")
+  if(TARGET safenav)
+    # safenav --replay of a Recorder file, through the Foxglove protocol (FoxgloveClient).
+    add_test(NAME recording.replay
+             COMMAND ${SAFENAV_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/replay.test.mjs)
+    set_tests_properties(recording.replay PROPERTIES
+      LABELS "recording;web" TIMEOUT 120
+      ENVIRONMENT "${_env};SAFENAV_BIN=$<TARGET_FILE:safenav>")
+  endif()
 endif()

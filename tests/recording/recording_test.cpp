@@ -12,6 +12,8 @@
 #include "server/recording/crc32.hpp"
 #include "server/recording/foxglove_encode.hpp"
 #include "server/recording/foxglove_schemas.hpp"
+#include "server/recording/mcap_reader.hpp"
+#include "server/recording/mcap_writer.hpp"
 #include "server/recording/recorder.hpp"
 
 using namespace safenav;
@@ -123,4 +125,56 @@ TEST(Recorder, FullQueueDropsAndCountsWithoutWaiting) {
   EXPECT_LT(per_push_us, 200.0);  // a copy and a push, never a write
   EXPECT_GT(std::filesystem::file_size(cfg.file), 8u);
   EXPECT_FALSE(rec.record_frame(f, 1));  // after stop
+}
+
+// The writer's output through the replay reader: what went in comes out, in order, also from
+// a file cut inside its last chunk (only whole chunks come back).
+TEST(McapReader, ReadsTheWritersFilesAndStopsCleanlyAtACut) {
+  const auto dir = std::filesystem::temp_directory_path() / "safenav_recorder_test";
+  std::filesystem::create_directories(dir);
+  for (const auto compression : {recording::Compression::None, recording::Compression::Zstd}) {
+    const auto file = dir / "roundtrip.mcap";
+    recording::McapWriterOptions options;
+    options.compression = compression;
+    options.chunk_size = 4096;  // several chunks
+    {
+      recording::McapWriter w;
+      w.open(file, options);
+      const auto schema = w.add_schema("s", "jsonschema", "{}");
+      const auto a = w.add_channel(schema, "/a", "json");
+      const auto b = w.add_channel(schema, "/b", "json");
+      for (std::uint32_t i = 0; i < 500; ++i) {
+        w.write_message(i % 3 == 0 ? b : a, i, 1000 + i, 1000 + i,
+                        "{\"i\":" + std::to_string(i) + "}");
+      }
+      w.close();
+      EXPECT_GT(w.stats().chunks, 3u);
+    }
+    {
+      recording::McapReader r(file);
+      recording::McapMessage m;
+      std::uint32_t n = 0;
+      while (r.next(&m)) {
+        EXPECT_EQ(m.sequence, n);
+        EXPECT_EQ(m.log_time, 1000u + n);
+        EXPECT_EQ(m.data, "{\"i\":" + std::to_string(n) + "}");
+        EXPECT_EQ(m.channel_id, n % 3 == 0 ? 2 : 1);
+        ++n;
+      }
+      EXPECT_EQ(n, 500u);
+      EXPECT_TRUE(r.reached_data_end());
+      EXPECT_EQ(r.error(), "");
+      EXPECT_EQ(r.channels().at(2).topic, "/b");
+      EXPECT_EQ(r.schemas().at(1).encoding, "jsonschema");
+    }
+    const auto size = std::filesystem::file_size(file);
+    std::filesystem::resize_file(file, size / 2);
+    recording::McapReader cut(file);
+    recording::McapMessage m;
+    std::uint32_t n = 0;
+    while (cut.next(&m)) EXPECT_EQ(m.sequence, n++);
+    EXPECT_GT(n, 0u);
+    EXPECT_LT(n, 500u);
+    EXPECT_FALSE(cut.reached_data_end());
+  }
 }

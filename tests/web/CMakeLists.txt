@@ -26,3 +26,12 @@ if(SAFENAV_NODE)
 else()
   message(STATUS "tests/web: node not found, web tests not registered")
 endif()
+
+# The Foxglove WebSocket endpoint with the independent client @foxglove/ws-protocol (no browser).
+if(TARGET safenav AND SAFENAV_NODE)
+  add_test(NAME web_foxglove
+           COMMAND ${SAFENAV_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/foxglove.test.mjs)
+  set_tests_properties(web_foxglove PROPERTIES
+    LABELS "web;foxglove" TIMEOUT 180
+    ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_WEB_ROOT=${CMAKE_SOURCE_DIR}/web")
+endif()
