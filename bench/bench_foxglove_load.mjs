@@ -4,7 +4,7 @@
 // /api/v1/health: start-to-start period percentiles over the last 400 cycles).
 //
 // Usage: node bench/bench_foxglove_load.mjs build/release/server/safenav
-//             [--clients 50] [--safenav-clients 50] [--seconds 10] [--record DIR]
+//             [--clients 50] [--safenav-clients 50] [--seconds 10] [--record DIR] [--realtime]
 //
 // Phases: idle (no client) for `seconds`, then loaded: the clients connect (Foxglove clients
 // subscribe to every channel, safenav.v1 clients subscribe at 20 Hz), 1 s warm-up, `seconds`
@@ -31,6 +31,7 @@ const foxClients = Number(opt('clients', 50));
 const v1Clients = Number(opt('safenav-clients', 50));
 const seconds = Number(opt('seconds', 10));
 const recordDir = opt('record', '');
+const realtime = argv.includes('--realtime');  // SCHED_FIFO control thread, as bench_server_load.py
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const TICKS = 100;  // SC_CLK_TCK on Linux
 const cpuS = (pid) => {
@@ -38,7 +39,7 @@ const cpuS = (pid) => {
   return (Number(f[11]) + Number(f[12])) / TICKS;
 };
 
-const args = ['--port', '0', '--log-level', 'info', ...(recordDir ? ['--record', recordDir] : [])];
+const args = ['--port', '0', '--log-level', 'info', ...(recordDir ? ['--record', recordDir] : []), ...(realtime ? ['--realtime'] : [])];
 const proc = spawn(bin, args, { stdio: ['ignore', 'pipe', 'pipe'] });
 let log = '';
 proc.stderr.on('data', (d) => { log += d; });
@@ -85,7 +86,7 @@ for (let i = 0; i < v1Clients; i++) {
   const ws = new WebSocket(`ws://127.0.0.1:${port}/ws`, ['safenav.v1']);
   const c = { ws, states: 0 };
   ws.on('open', () => ws.send(JSON.stringify({ op: 'subscribe', rate_hz: 20 })));
-  ws.on('message', (data) => { if (counting.on && data.toString().startsWith('{"type":"state"')) c.states++; });
+  ws.on('message', (data) => { if (counting.on && JSON.parse(data.toString()).type === 'state') c.states++; });
   v1.push(c);
 }
 await sleep(1000);
@@ -122,7 +123,7 @@ if (recordDir) {
   recording.files = files.length;
 }
 console.log(JSON.stringify({
-  foxglove_clients: foxClients, safenav_clients: v1Clients, seconds, record: !!recordDir,
+  foxglove_clients: foxClients, safenav_clients: v1Clients, seconds, record: !!recordDir, realtime,
   loadavg_1_5_15: loadavg(), idle, loaded,
   p99_increase_ms: loaded.period_ms_p99 - idle.period_ms_p99, recording,
 }, null, 2));

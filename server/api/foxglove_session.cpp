@@ -38,8 +38,11 @@ using recording::Topic;
 namespace {
 
 constexpr double kFrameRateHz = 20.0;  // frame topics per client; the scan at scan_rate_hz
-constexpr std::size_t kMaxStateMessagesInSocket = 4;
+constexpr std::size_t kMaxStateMessagesInSocket = 2;  // frames' worth of a client's topics
 constexpr std::uint8_t kOpMessageData = 0x01;
+// Per-session bounds on client-made state (a client cannot grow the server's memory).
+constexpr std::size_t kMaxSubscriptions = 256;
+constexpr std::size_t kMaxParamNames = 256;
 // Foxglove status levels.
 constexpr int kStatusWarning = 1;
 constexpr int kStatusError = 2;
@@ -203,6 +206,11 @@ void on_subscribe(WsServer::Impl& im, FoxgloveSession* s, const json& msg) {
       status(im, s, kStatusWarning, "subscribe: unknown channel " + std::to_string(ch));
       continue;
     }
+    if (s->subscriptions.size() >= kMaxSubscriptions) {
+      status(im, s, kStatusError,
+             "subscribe: at most " + std::to_string(kMaxSubscriptions) + " subscriptions");
+      break;
+    }
     if (s->subscriptions.count(id) != 0) {
       status(im, s, kStatusWarning,
              "subscribe: subscription id " + std::to_string(id) + " is in use");
@@ -278,10 +286,11 @@ void handle_text(WsServer::Impl& im, FoxgloveSession* s, const std::string& text
     const bool add = op == "subscribeParameterUpdates";
     for (const auto& n : msg.value("parameterNames", json::array())) {
       if (!n.is_string()) continue;
-      if (add)
-        s->param_names.insert(n.get<std::string>());
-      else
+      if (!add) {
         s->param_names.erase(n.get<std::string>());
+      } else if (s->param_names.size() < kMaxParamNames) {
+        s->param_names.insert(n.get<std::string>());
+      }
     }
     if (add && msg.value("parameterNames", json::array()).empty()) s->params_all = true;
     if (!add && msg.value("parameterNames", json::array()).empty()) s->params_all = false;
@@ -404,13 +413,6 @@ int write_one(WsServer::Impl& im, FoxgloveSession* s) {
       const auto it = s->subscriptions.find(sub);
       if (it == s->subscriptions.end()) continue;  // unsubscribed meanwhile
       const std::string& payload = frame_payload(im, it->second);
-      if (socket_backlog_bytes(s->wsi) > kMaxStateMessagesInSocket * (payload.size() + 13)) {
-        // Not keeping up: drop what is due and wait for the next frame (coalescing, never a
-        // growing queue).
-        ++s->frames_skipped;
-        s->pending.clear();
-        return 0;
-      }
       const std::uint64_t ns = recording::frame_time_ns(im.epoch_ns, im.frame->t);
       if (write_bytes(s, message_data(sub, ns, payload), true) != 0) return -1;
       break;
@@ -461,6 +463,20 @@ void foxglove_on_wake(WsServer::Impl& im, const std::vector<std::string>& notice
     const bool due = im.frame->t - s->last_due_t >= period;
     const bool scan_due =
         im.frame->scan_seq != 0 && im.frame->t - s->last_scan_due_t >= scan_period;
+    if (!due && !scan_due) continue;
+    // A client that has not taken in the last frames skips this one, all topics together
+    // (coalescing per frame, never a growing queue): its socket may hold at most
+    // kMaxStateMessagesInSocket frames' worth of its topics (sized as last encoded).
+    std::size_t frame_bytes = 8192;
+    for (const auto& [sub, topic] : s->subscriptions) {
+      if (is_frame_topic(topic)) {
+        frame_bytes += fs.cache[static_cast<std::size_t>(topic)].second.size() + 13;
+      }
+    }
+    if (socket_backlog_bytes(s->wsi) > kMaxStateMessagesInSocket * frame_bytes) {
+      ++s->frames_skipped;
+      continue;
+    }
     bool any = false;
     bool scan_marked = false;
     for (const auto& [sub, topic] : s->subscriptions) {

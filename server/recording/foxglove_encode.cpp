@@ -24,13 +24,16 @@ json color(double r, double g, double b, double a) {
 }
 json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+// 0.1 mm: drawn geometry needs no more, and the 17-digit doubles would triple the size.
+double mm10(double v) { return std::round(v * 1e4) / 1e4; }
+
 // A circle as a closed line loop in the x-y plane of its entity's frame.
 json ring(double cx, double cy, double radius, const json& rgba, double thickness) {
   constexpr int kSegments = 32;
   json points = json::array();
   for (int i = 0; i < kSegments; ++i) {
     const double a = 2.0 * M_PI * i / kSegments;
-    points.push_back(vec3(cx + radius * std::cos(a), cy + radius * std::sin(a), 0.02));
+    points.push_back(vec3(mm10(cx + radius * std::cos(a)), mm10(cy + radius * std::sin(a)), 0.02));
   }
   return {{"type", 1},  // LINE_LOOP
           {"pose", pose(0, 0, 0)},
@@ -171,7 +174,7 @@ json scene_message(const TelemetryFrame& f, std::uint64_t ns) {
     json points = json::array();
     for (int i = 0; i < f.route_count; ++i) {
       const Pose2& p = f.route[static_cast<std::size_t>(i)];
-      points.push_back(vec3(p.x, p.y, 0.03));
+      points.push_back(vec3(mm10(p.x), mm10(p.y), 0.03));
     }
     route["lines"].push_back({{"type", 0},  // LINE_STRIP
                               {"pose", pose(0, 0, 0)},

@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
     }
   }
   // Big enough for a burst of --frames without drops; the live mode pushes at the frame rate.
-  cfg.queue_capacity = static_cast<std::size_t>(std::max(512L, frames + 64));
+  cfg.queue_capacity = static_cast<std::size_t>(std::max(512L, 2 * frames + 64));
   const std::uint64_t epoch = 1'700'000'000'000'000'000ull;
   std::vector<maps::CellState> cells(40 * 30, maps::CellState::Free);
   for (int c = 0; c < 40; ++c) cells[static_cast<std::size_t>(c)] = maps::CellState::Occupied;

@@ -97,8 +97,8 @@ TEST(Encode, SceneDrawsTheBarrierCircleAtRPlusRhoPlusZsafe) {
   const json& obstacles = scene["entities"][1];
   EXPECT_EQ(obstacles["id"], "obstacles");
   ASSERT_EQ(obstacles["cylinders"].size(), 1u);
-  const json& p = obstacles["lines"][0]["points"][0];  // angle 0: (cx + r, cy)
-  EXPECT_NEAR(p["x"].get<double>(), 4.0 + 0.1 + 0.3 + 0.2, 1e-12);
+  const json& p = obstacles["lines"][0]["points"][0];              // angle 0: (cx + r, cy)
+  EXPECT_NEAR(p["x"].get<double>(), 4.0 + 0.1 + 0.3 + 0.2, 1e-4);  // drawn to 0.1 mm
   const json c = recording::controller_message(frame(), 0);
   EXPECT_TRUE(c["clearance"].is_null());  // +inf: no obstacle row in range
 }
