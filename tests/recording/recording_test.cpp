@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "server/recording/crc32.hpp"
@@ -177,4 +179,51 @@ TEST(McapReader, ReadsTheWritersFilesAndStopsCleanlyAtACut) {
     EXPECT_LT(n, 500u);
     EXPECT_FALSE(cut.reached_data_end());
   }
+}
+
+// foxglove/mcap's conformance case TenMessages, variant ch-chx-mx-rch-rsh-st-sum (chunked,
+// message and chunk indexes, schemas and channels repeated in the summary, statistics, summary
+// offsets): the same content written by our writer must give the byte layout the case records,
+// offsets and both CRCs included (tests/conformance/data/TenMessages/...-sum.json, whose .mcap
+// files are Git LFS objects; the expected values are copied from its JSON).
+TEST(McapWriter, MatchesTheConformanceCaseTenMessages) {
+  const auto file = std::filesystem::temp_directory_path() / "safenav_conformance_ten.mcap";
+  recording::McapWriterOptions options;
+  options.compression = recording::Compression::None;
+  options.library = "";
+  recording::McapWriter w;
+  w.open(file, options);
+  const auto schema = w.add_schema("Example", "c", std::string("\x04\x05\x06", 3));
+  const auto channel = w.add_channel(schema, "example", "a", {{"foo", "bar"}});
+  const std::uint64_t times[] = {0, 2, 1, 3, 3, 5, 4, 7, 8, 9};
+  for (std::uint32_t i = 0; i < 10; ++i) {
+    w.write_message(channel, i, times[i], times[i], std::string("\x01\x02\x03", 3));
+  }
+  w.close();
+
+  std::ifstream in(file, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto u64 = [&](std::size_t at) {
+    std::uint64_t v = 0;
+    for (int i = 0; i < 8; ++i)
+      v |= std::uint64_t{static_cast<unsigned char>(bytes[at + i])} << (8 * i);
+    return v;
+  };
+  auto u32 = [&](std::size_t at) { return static_cast<std::uint32_t>(u64(at) & 0xFFFFFFFFu); };
+  ASSERT_GT(bytes.size(), 8u + 29u);
+  // Footer: opcode, length 20, summary_start, summary_offset_start, summary_crc; then magic.
+  const std::size_t footer = bytes.size() - 8 - 29;
+  EXPECT_EQ(static_cast<unsigned char>(bytes[footer]), 0x02);
+  EXPECT_EQ(u64(footer + 9), 683u);          // summary_start
+  EXPECT_EQ(u64(footer + 17), 912u);         // summary_offset_start
+  EXPECT_EQ(u32(footer + 25), 2261599816u);  // summary_crc
+  // Data End just before the summary: data_section_crc.
+  const std::size_t data_end = 683 - 13;
+  EXPECT_EQ(static_cast<unsigned char>(bytes[data_end]), 0x0F);
+  EXPECT_EQ(u32(data_end + 9), 2749581515u);
+  // The chunk at 25, 470 bytes, its message index at 495 (175 bytes).
+  EXPECT_EQ(static_cast<unsigned char>(bytes[25]), 0x06);
+  EXPECT_EQ(u64(26) + 9, 470u);
+  EXPECT_EQ(static_cast<unsigned char>(bytes[495]), 0x07);
+  EXPECT_EQ(u64(496) + 9, 175u);
 }
