@@ -111,16 +111,31 @@ void ControlLease::activity(std::string_view session, LeaseTime now) {
   if (is_holder(session) && now > last_activity_) last_activity_ = now;
 }
 
+std::optional<LeaseExpiry> ControlLease::reauthenticated(std::string_view session,
+                                                         const Principal& now_as) {
+  const bool may_hold = has_role(now_as, Role::operator_);
+  if (offer_ && offer_->to_session == session && !may_hold) offer_.reset();
+  if (!is_holder(session) || (may_hold && holder_->name == now_as.name)) return std::nullopt;
+  LeaseExpiry expiry{holder_->name, holder_->session,
+                     "re-authenticated as " + now_as.name +
+                         (may_hold ? std::string() : std::string(", who may not drive"))};
+  holder_.reset();
+  offer_.reset();
+  return expiry;
+}
+
 std::optional<LeaseExpiry> ControlLease::disconnected(std::string_view session, LeaseTime now) {
   if (offer_ && (offer_->to_session == session || offer_->from_session == session)) {
     offer_.reset();
   }
-  if (is_holder(session)) {
-    unreported_ = LeaseExpiry{holder_->name, holder_->session, "disconnected"};
-    holder_.reset();
-    offer_.reset();
-  }
-  return poll(now);
+  // Only this session's own expiry is returned. An expiry noticed earlier (a silent holder)
+  // stays pending for poll(): a stranger's connection closing must never swallow the stop.
+  expire_if_due(now);
+  if (!is_holder(session)) return std::nullopt;
+  LeaseExpiry expiry{holder_->name, holder_->session, "disconnected"};
+  holder_.reset();
+  offer_.reset();
+  return expiry;
 }
 
 std::optional<LeaseExpiry> ControlLease::poll(LeaseTime now) {

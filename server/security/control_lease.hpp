@@ -103,11 +103,18 @@ class ControlLease {
 
   /// Any message or heartbeat from `session`; renews the lease if it is the holder.
   void activity(std::string_view session, LeaseTime now);
-  /// The session closed. If it held the lease, the lease expires: returns the expiry (stop).
+  /// The session re-authenticated as `now_as`. If it holds the lease and `now_as` is another
+  /// principal or lacks the operator role, the lease ends: returns that expiry (stop). An open
+  /// offer to it ends as well if it may no longer accept. (Issue #16: a holder re-authenticated
+  /// as a viewer stayed the holder under its old name.)
+  std::optional<LeaseExpiry> reauthenticated(std::string_view session, const Principal& now_as);
+  /// The session closed. If it held the lease, the lease ends: returns that expiry (stop).
+  /// Never returns (or clears) an expiry noticed earlier for another session: that one is
+  /// poll()'s alone, so closing an unrelated connection cannot cancel a pending stop.
   std::optional<LeaseExpiry> disconnected(std::string_view session, LeaseTime now);
   /// Call periodically (every cycle of the network thread): expires a silent holder and lapses
-  /// old offers. Returns each expiry exactly once (also one noticed inside another call), and
-  /// the caller must then stop the robot.
+  /// old offers. Returns each expiry noticed by any call exactly once, and the caller must then
+  /// stop the robot. This is the only way to consume such an expiry.
   std::optional<LeaseExpiry> poll(LeaseTime now);
 
   /// The current holder, if any.

@@ -147,6 +147,24 @@ TEST_F(LeaseTest, HolderDisconnectExpiresTheLeaseAtOnce) {
   EXPECT_FALSE(lease.holder());
 }
 
+// Issue #16 (defect 1): every HTTP request opens and closes a pseudo-session. Closing it ran
+// poll() inside disconnected() and handed the silent holder's expiry to the HTTP code, which
+// dropped it: the robot kept driving with nobody in control. The expiry is poll()'s alone.
+TEST_F(LeaseTest, AnotherSessionClosingNeverConsumesAPendingExpiry) {
+  lease.acquire(alice, t(0));
+  lease.activity("http", t(5));  // notices alice's silence: the expiry is now pending
+  EXPECT_FALSE(lease.holder());
+  EXPECT_FALSE(lease.disconnected("http", t(5)));
+  EXPECT_FALSE(lease.disconnected("s2", t(5.1)));
+  const auto expiry = lease.poll(t(5.2));
+  ASSERT_TRUE(expiry) << "the stop must still be reported";
+  EXPECT_EQ(expiry->holder_name, "alice");
+  // Noticed inside disconnected() itself: still poll()'s to report.
+  lease.acquire(bob, t(10));
+  EXPECT_FALSE(lease.disconnected("http", t(14)));
+  EXPECT_TRUE(lease.poll(t(14)));
+}
+
 TEST_F(LeaseTest, DisconnectOfTheOfferTargetCancelsTheOffer) {
   lease.acquire(alice, t(0));
   lease.offer("s1", bob, t(0));
