@@ -46,6 +46,26 @@ Admission AccessController::admit_origin(std::optional<std::string_view> origin)
                                    "' refused: not in the allowed origins");
 }
 
+Admission AccessController::admit_headers(const HeaderField& origin, const HeaderField& host,
+                                          std::string_view what) const {
+  const std::string kind(what);
+  if (!origin_.allows_host(host)) {
+    return refuse("not_allowed",
+                  host.state == HeaderField::State::unreadable
+                      ? kind + " refused: the Host header cannot be read"
+                      : kind + " for host '" + host.value +
+                            "' refused: not a name of this server (add its origin to "
+                            "security.allowed_origins)");
+  }
+  if (!origin_.allows(origin)) {
+    return refuse("not_allowed", origin.state == HeaderField::State::unreadable
+                                     ? kind + " refused: the Origin header cannot be read"
+                                     : kind + " from origin '" + origin.value +
+                                           "' refused: not in the allowed origins");
+  }
+  return allow();
+}
+
 void AccessController::open(const std::string& session, const std::string& peer, LeaseTime now) {
   Session s{peer, std::nullopt, TokenBucket(config_.rate_limit, now)};
   if (!authenticator_) s.principal = local_principal();
@@ -84,10 +104,53 @@ Admission AccessController::authenticate(std::string_view session, std::string_v
   Session* s = find(session);
   if (s == nullptr) return refuse("not_allowed", "unknown session");
   if (!authenticator_) return allow();  // loopback without tokens: already the local principal
+  const auto now = LeaseClock::now();
+  Peer& peer = peer_state(s->peer, now);
+  // Out of failures: refused without looking at the token, so guessing stays at the rate.
+  if (peer.failed_auth.available(now) < 1.0) {
+    ++peer.unreported;
+    return refuse("rate_limited",
+                  "too many failed authentications from " + s->peer + ": at most " +
+                      std::to_string(static_cast<int>(kFailedAuthPerPeer.messages_per_second)) +
+                      " per second; try again later");
+  }
   auto principal = authenticator_->authenticate(token);
-  if (!principal) return refuse("not_allowed", "authentication failed: unknown token");
+  if (!principal) {
+    (void)peer.failed_auth.try_consume(now);
+    ++peer.unreported;
+    return refuse("not_allowed", "authentication failed: unknown token");
+  }
   s->principal = std::move(principal);
   return allow();
+}
+
+std::optional<LeaseExpiry> AccessController::principal_changed(std::string_view session) {
+  const Session* s = find(session);
+  if (s == nullptr || !s->principal) return std::nullopt;
+  return lease_.reauthenticated(session, *s->principal);
+}
+
+AccessController::Peer& AccessController::peer_state(const std::string& peer, LeaseTime now) {
+  if (auto it = peers_.find(peer); it != peers_.end()) return it->second;
+  if (peers_.size() >= kMaxRememberedPeers) {
+    std::erase_if(peers_, [&](const auto& item) {
+      TokenBucket bucket = item.second.failed_auth;  // (available() refills: a copy)
+      return item.second.unreported == 0 && bucket.available(now) >= kFailedAuthPerPeer.burst;
+    });
+  }
+  // (Still full of peers guessing right now: they share the last entry's fate, bounded.)
+  if (peers_.size() >= kMaxRememberedPeers) return peers_.begin()->second;
+  return peers_.emplace(peer, Peer{TokenBucket(kFailedAuthPerPeer, now), 0}).first->second;
+}
+
+std::vector<std::pair<std::string, std::uint64_t>> AccessController::take_failed_auth_counts() {
+  std::vector<std::pair<std::string, std::uint64_t>> out;
+  for (auto& [address, peer] : peers_) {
+    if (peer.unreported == 0) continue;
+    out.emplace_back(address, peer.unreported);
+    peer.unreported = 0;
+  }
+  return out;
 }
 
 LeaseOutcome AccessController::lease_request(std::string_view session, Operation op,

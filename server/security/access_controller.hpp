@@ -3,7 +3,8 @@
 // listen policy, tokens, TLS checks and origin policy at construction; per-session principal and
 // rate limit; the control lease and the emergency stop. The server calls:
 //
-//   handshake      admit_origin(origin header)                 -> refuse the upgrade if !allowed
+//   handshake and  admit_headers(origin, host, what)             -> refuse if !allowed
+//   HTTP request
 //   connection     open(session, peer, now) / close(session, now) -> expiry: stop the robot
 //   every message  check_size(bytes), then after parsing admit(session, op, now)
 //   "auth"         authenticate(session, token)
@@ -54,6 +55,11 @@ class AccessController {
 
   /// WebSocket handshake: may a page of this origin (nullopt: no header) connect?
   Admission admit_origin(std::optional<std::string_view> origin) const;
+  /// Every HTTP request and WebSocket handshake (`what`: "WebSocket", "HTTP request"): the
+  /// Host must name this server (DNS rebinding) and an Origin, when sent, must be allowed. An
+  /// unreadable header of either kind is refused.
+  Admission admit_headers(const HeaderField& origin, const HeaderField& host,
+                          std::string_view what) const;
 
   /// A session connected. Without a token file it is the local principal at once.
   void open(const std::string& session, const std::string& peer, LeaseTime now);
@@ -66,8 +72,17 @@ class AccessController {
   /// rules. Unknown sessions are refused.
   Admission admit(std::string_view session, Operation op, LeaseTime now);
 
-  /// Handles {"op":"auth"}: on success the session becomes that principal.
+  /// Handles {"op":"auth"} and HTTP bearer tokens: on success the session becomes that
+  /// principal. Failed attempts are limited per peer address (kFailedAuthPerPeer), across all
+  /// of its sessions and HTTP requests: beyond it the token is not even checked
+  /// ("rate_limited", HTTP 429).
   Admission authenticate(std::string_view session, std::string_view token);
+  /// After a successful authenticate() of a session that may hold the lease: ends a lease the
+  /// new principal may not hold (returns the expiry: stop the robot).
+  std::optional<LeaseExpiry> principal_changed(std::string_view session);
+  /// Failed authentications per peer since the last call (for one aggregate audit record per
+  /// peer instead of one per guess); resets the counts.
+  std::vector<std::pair<std::string, std::uint64_t>> take_failed_auth_counts();
 
   /// lease_acquire / lease_release / lease_handover (target = session id) / lease_accept /
   /// lease_decline. Call after admit() allowed the op.
@@ -95,8 +110,14 @@ class AccessController {
     std::optional<Principal> principal;
     TokenBucket bucket;
   };
+  /// What is known about one peer address, over all of its connections.
+  struct Peer {
+    TokenBucket failed_auth;      ///< failed authentications it may still make
+    std::uint64_t unreported{0};  ///< failed authentications not yet taken for the audit
+  };
   Session* find(std::string_view session);
   const Session* find(std::string_view session) const;
+  Peer& peer_state(const std::string& peer, LeaseTime now);
 
   SecurityConfig config_;
   std::optional<Authenticator> authenticator_;
@@ -104,6 +125,14 @@ class AccessController {
   ControlLease lease_;
   std::vector<std::string> warnings_;
   std::map<std::string, Session, std::less<>> sessions_;
+  std::map<std::string, Peer, std::less<>> peers_;
 };
+
+/// Failed authentications allowed per peer address: 2 per second sustained, burst 10. A person
+/// mistyping a token is never slowed down; a guesser gets 2 guesses a second however many
+/// sessions it opens.
+inline constexpr RateLimitConfig kFailedAuthPerPeer{2.0, 10.0};
+/// Peers remembered at most; beyond it peers whose failure budget is full again are forgotten.
+inline constexpr std::size_t kMaxRememberedPeers = 4096;
 
 }  // namespace safenav::security

@@ -179,6 +179,41 @@ bool OriginPolicy::allows(std::optional<std::string_view> origin_header) const {
   return std::find(allowed_.begin(), allowed_.end(), *origin) != allowed_.end();
 }
 
+bool OriginPolicy::allows(const HeaderField& origin_header) const {
+  switch (origin_header.state) {
+    case HeaderField::State::absent:
+      return allows(std::nullopt);
+    case HeaderField::State::present:
+      return allows(std::optional<std::string_view>(origin_header.value));
+    case HeaderField::State::unreadable:
+      return false;
+  }
+  return false;
+}
+
+bool OriginPolicy::allows_host(const HeaderField& host_header) const {
+  if (host_header.state == HeaderField::State::absent) return true;
+  if (host_header.state == HeaderField::State::unreadable) return false;
+  if (allow_any_) return true;
+  const std::string_view host = host_header.value;
+  // Host is "host[:port]"; parse it as an origin's authority (same rules: no path, no user
+  // info, valid host characters, a port in range).
+  if (host.empty() || host.find_first_of("/@?# ") != std::string_view::npos) return false;
+  std::string text = "http://";
+  text.append(host);
+  const auto parsed = parse_origin(text);
+  if (!parsed) return false;
+  const auto bracket = host.rfind(']');
+  const auto colon = host.rfind(':');
+  const bool has_port =
+      colon != std::string_view::npos && (bracket == std::string_view::npos || colon > bracket);
+  return std::any_of(allowed_.begin(), allowed_.end(), [&](const Origin& o) {
+    if (o.host != parsed->host) return false;
+    const std::uint16_t default_port = o.scheme == "https" ? 443 : 80;
+    return o.port == (has_port ? parsed->port : default_port);
+  });
+}
+
 std::vector<std::string> OriginPolicy::describe() const {
   std::vector<std::string> out;
   if (allow_any_) out.emplace_back("*");

@@ -28,7 +28,22 @@ struct Origin {
 /// allowed-origins entry. nullopt for "null", other schemes, paths, user info, bad ports.
 std::optional<Origin> parse_origin(std::string_view text);
 
-/// Which origins may open a WebSocket.
+/// A request header as read off the wire. A header that is present but could not be read
+/// (longer than the reader's bound, repeated, split) is `unreadable`, never `absent`: treating
+/// it as absent let a 253-character Origin through as "no Origin" (issue #16).
+struct HeaderField {
+  enum class State { absent, present, unreadable };
+  State state{State::absent};
+  std::string value;  ///< when present
+
+  static HeaderField absent() { return {}; }
+  static HeaderField of(std::string_view v) { return {State::present, std::string(v)}; }
+  static HeaderField unreadable() { return {State::unreadable, {}}; }
+};
+
+/// Which origins may open a WebSocket or send an HTTP request, and under which Host names the
+/// server may be addressed (the DNS-rebinding defence: a rebinding page reaches this server
+/// under the attacker's name, which the browser sends as Host).
 class OriginPolicy {
  public:
   /// Exactly these origins (each parsed with parse_origin; "*" allows every origin). Throws
@@ -45,6 +60,13 @@ class OriginPolicy {
 
   /// True if a handshake with this Origin header (nullopt: header absent) may proceed.
   bool allows(std::optional<std::string_view> origin_header) const;
+  /// As above; an unreadable header is refused.
+  bool allows(const HeaderField& origin_header) const;
+  /// True if a request with this Host header may proceed: "host[:port]" naming one of the
+  /// allowed origins' hosts on its port (default port of its scheme if none given). An absent
+  /// Host is allowed (HTTP/1.0 tools; every browser sends one), an unreadable one refused.
+  /// "*" in the allowed origins turns this check off too.
+  bool allows_host(const HeaderField& host_header) const;
 
   /// The allowed origins, normalised (for the start-up banner and docs).
   std::vector<std::string> describe() const;

@@ -42,3 +42,5 @@ safenav_safety_test(security_config_test safenav_security)
 safenav_safety_test(security_access_controller_test safenav_security)
 safenav_safety_test(logging_run_log_test safenav_logging)
 safenav_safety_test(logging_audit_log_test safenav_logging)
+# Issue #16: the access state machine against a reference model (random interleavings).
+safenav_safety_test(security_access_property_test safenav_security)

@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "server/security/access_controller.hpp"
 
@@ -164,6 +167,51 @@ TEST_F(AccessControllerTest, HolderSilenceOrDisconnectMeansStop) {
   ASSERT_TRUE(gone);
   EXPECT_EQ(gone->reason, "disconnected");
   EXPECT_EQ(acl.admit("s2", Operation::watch, t0 + 6s).message, "unknown session");
+}
+
+// Issue #16 (defect 6): failed tokens were limited per session only (20 sessions reached
+// 7,112 guesses/s) and HTTP ones not at all. The budget is per peer address, over everything.
+TEST_F(AccessControllerTest, FailedAuthenticationsAreLimitedPerPeerAcrossSessions) {
+  AccessController acl(with_tokens(), "127.0.0.1", 8080);
+  std::vector<std::string> codes;
+  for (int i = 0; i < 14; ++i) {
+    const std::string s = "g" + std::to_string(i);
+    acl.open(s, "10.0.0.5", t0);
+    codes.push_back(acl.authenticate(s, "guess").code);
+  }
+  EXPECT_EQ(std::count(codes.begin(), codes.end(), "not_allowed"),
+            static_cast<long>(kFailedAuthPerPeer.burst));
+  EXPECT_EQ(codes.back(), "rate_limited");
+  acl.open("other", "10.0.0.6", t0);  // another address has its own budget
+  EXPECT_EQ(acl.authenticate("other", "guess").code, "not_allowed");
+  acl.open("late", "10.0.0.5", t0);
+  EXPECT_EQ(acl.authenticate("late", "tok-alice").code, "rate_limited")
+      << "while the budget is spent the token is not even checked";
+  const auto counts = acl.take_failed_auth_counts();
+  ASSERT_EQ(counts.size(), 2u);
+  EXPECT_EQ(counts[0].first, "10.0.0.5");
+  EXPECT_EQ(counts[0].second, 15u);
+  EXPECT_TRUE(acl.take_failed_auth_counts().empty()) << "counts are taken once";
+}
+
+// Issue #16 (defect 7): a holder re-authenticating as a viewer stayed the holder.
+TEST_F(AccessControllerTest, ReauthenticationEndsALeaseTheNewPrincipalMayNotHold) {
+  AccessController acl(with_tokens(), "127.0.0.1", 8080);
+  acl.open("s1", "p", t0);
+  acl.authenticate("s1", "tok-alice");
+  ASSERT_EQ(acl.lease_request("s1", Operation::lease_acquire, "", t0).status, LeaseStatus::ok);
+  acl.authenticate("s1", "tok-alice");
+  EXPECT_FALSE(acl.principal_changed("s1")) << "the same operator keeps control";
+  acl.authenticate("s1", "tok-val");
+  const auto expiry = acl.principal_changed("s1");
+  ASSERT_TRUE(expiry);
+  EXPECT_EQ(expiry->holder_name, "alice");
+  EXPECT_THAT(expiry->reason, HasSubstr("re-authenticated as val"));
+  EXPECT_FALSE(acl.lease().holder());
+  acl.authenticate("s1", "tok-alice");
+  acl.lease_request("s1", Operation::lease_acquire, "", t0);
+  acl.authenticate("s1", "tok-bob");
+  EXPECT_TRUE(acl.principal_changed("s1")) << "another operator must take control themself";
 }
 
 TEST_F(AccessControllerTest, EstopFromAnyoneReleaseOnlyByTheHolder) {

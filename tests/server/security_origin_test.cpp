@@ -94,5 +94,35 @@ TEST(OriginPolicy, InvalidEntriesAndPortZeroAreConfigurationErrors) {
   }
 }
 
+// Issue #16 (defect 2): a 253-character host did not fit the handshake's 256-byte buffer and
+// the server passed "no Origin", which is allowed. A header that cannot be read is refused.
+TEST(OriginPolicy, AnUnreadableOriginIsRefusedNeverTakenAsAbsent) {
+  const auto policy = OriginPolicy::defaults_for("127.0.0.1", 8080, false);
+  EXPECT_TRUE(policy.allows(HeaderField::absent()));
+  EXPECT_FALSE(policy.allows(HeaderField::unreadable()));
+  EXPECT_TRUE(policy.allows(HeaderField::of("http://127.0.0.1:8080")));
+  const std::string long_host = std::string(240, 'a') + ".evil.example";  // 253 characters
+  EXPECT_FALSE(policy.allows(HeaderField::of("http://" + long_host + ":8080")));
+}
+
+// Issue #16 (defect 3): the Host check is the DNS-rebinding defence (a rebinding page reaches
+// 127.0.0.1 under the attacker's name, and the browser sends that name as Host).
+TEST(OriginPolicy, HostMustNameThisServer) {
+  const auto policy =
+      OriginPolicy::defaults_for("127.0.0.1", 8080, false, {"https://ops.example.org"});
+  for (const char* ok : {"127.0.0.1:8080", "localhost:8080", "LOCALHOST:8080", "[::1]:8080",
+                         "ops.example.org", "ops.example.org:443"}) {
+    EXPECT_TRUE(policy.allows_host(HeaderField::of(ok))) << ok;
+  }
+  for (const char* bad :
+       {"evil.example:8080", "127.0.0.1:8081", "127.0.0.1", "localhost", "ops.example.org:8080", "",
+        "127.0.0.1:8080/x", "a@127.0.0.1:8080", "127.0.0.1:8080, evil.example", "::1:8080"}) {
+    EXPECT_FALSE(policy.allows_host(HeaderField::of(bad))) << bad;
+  }
+  EXPECT_TRUE(policy.allows_host(HeaderField::absent()));  // HTTP/1.0 tools; browsers send one
+  EXPECT_FALSE(policy.allows_host(HeaderField::unreadable()));
+  EXPECT_TRUE(OriginPolicy({"*"}).allows_host(HeaderField::of("anything.example:1")));
+}
+
 }  // namespace
 }  // namespace safenav::security
