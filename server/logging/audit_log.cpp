@@ -44,6 +44,28 @@ AuditEntry audit_from_json(const json& record) {
   }
 }
 
+namespace {
+
+void bound_value(json* value) {
+  if (value->is_null()) return;
+  const std::string text = value->dump(-1, ' ', false, json::error_handler_t::replace);
+  if (text.size() <= kMaxAuditValueBytes) return;
+  // Cut on a UTF-8 character boundary so the prefix stays valid text.
+  std::size_t cut = kAuditPrefixBytes;
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  *value = json{{"truncated", true}, {"bytes", text.size()}, {"prefix", text.substr(0, cut)}};
+}
+
+void bound_reason(std::string* reason) {
+  if (reason->size() <= kMaxAuditReasonBytes) return;
+  std::size_t cut = kMaxAuditReasonBytes - 3;
+  while (cut > 0 && (static_cast<unsigned char>((*reason)[cut]) & 0xC0) == 0x80) --cut;
+  reason->resize(cut);
+  reason->append("...");
+}
+
+}  // namespace
+
 AuditLog::AuditLog(RunLog* run_log, std::size_t keep_recent)
     : run_log_(run_log), keep_recent_(keep_recent) {}
 
@@ -52,6 +74,9 @@ void AuditLog::record(AuditEntry entry) {
       entry.time.mono == std::chrono::steady_clock::time_point{}) {
     entry.time = RecordTime::now();
   }
+  bound_value(&entry.old_value);
+  bound_value(&entry.new_value);
+  bound_reason(&entry.reason);
   if (run_log_ != nullptr) {
     run_log_->append("audit", audit_to_json(entry), RecordPriority::critical, entry.time);
   }

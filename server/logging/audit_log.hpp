@@ -31,6 +31,14 @@ struct AuditEntry {
   RecordTime time{};   ///< stamped by AuditLog::record if left default
 };
 
+/// Largest old or new value written as is [bytes of JSON]; a bigger one is replaced by
+/// {"truncated": true, "bytes": N, "prefix": "<first kAuditPrefixBytes of its JSON>"} so one
+/// client cannot push 64 KB per refused message into the log (issue #16).
+inline constexpr std::size_t kMaxAuditValueBytes = 1024;
+inline constexpr std::size_t kAuditPrefixBytes = 128;
+/// Longest reason written [bytes]; longer ones are cut (with "...").
+inline constexpr std::size_t kMaxAuditReasonBytes = 512;
+
 /// The record's JSON (type "audit" fields; the run log adds seq/t/mono/type).
 nlohmann::json audit_to_json(const AuditEntry& entry);
 
@@ -43,7 +51,8 @@ class AuditLog {
   /// `run_log` may be null (in-memory only, for tests); it must outlive this object.
   explicit AuditLog(RunLog* run_log, std::size_t keep_recent = 512);
 
-  /// Stamps the time (if unset), writes the entry as a critical run-log record, remembers it.
+  /// Stamps the time (if unset), bounds the values and the reason (kMaxAuditValueBytes,
+  /// kMaxAuditReasonBytes), writes the entry as a critical run-log record, remembers it.
   void record(AuditEntry entry);
 
   /// The remembered entries (newest last) that satisfy `filter` (all if empty).

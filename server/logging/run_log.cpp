@@ -87,6 +87,16 @@ std::string compact_utc_stamp(std::chrono::system_clock::time_point t) {
   return out + "Z";
 }
 
+// True if `file` begins a run (its log_start record's reason is not "rotate"). Reads the
+// first line only; a file that cannot be read counts as a run of its own.
+bool starts_a_run(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  if (!std::getline(in, line)) return true;
+  const json first = json::parse(line, nullptr, false);
+  return first.is_discarded() || !first.is_object() || first.value("reason", "") != "rotate";
+}
+
 }  // namespace
 
 std::vector<std::filesystem::path> list_run_log_files(const std::filesystem::path& directory,
@@ -348,14 +358,34 @@ void RunLog::close_file() {
 }
 
 void RunLog::apply_retention() {
-  auto files = list_run_log_files(config_.directory, config_.base_name);
+  const auto files = list_run_log_files(config_.directory, config_.base_name);
   std::filesystem::path current;
   {
     std::lock_guard lock(mutex_);
     current = stats_.current_file;
   }
-  std::size_t count = files.size();
+  // Split the files into runs: a run starts with a file whose log_start says "start".
+  std::vector<std::vector<std::filesystem::path>> runs;
   for (const auto& file : files) {
+    if (runs.empty() || starts_a_run(file)) runs.emplace_back();
+    runs.back().push_back(file);
+  }
+  if (runs.empty()) return;
+  // Candidates, in deletion order: runs older than the kept ones (oldest file first), then
+  // the older files of the run in progress (never the file being written). The last
+  // keep_runs earlier runs are not candidates at all.
+  std::vector<std::filesystem::path> candidates;
+  const std::size_t kept_from =
+      runs.size() - 1 > config_.keep_runs ? runs.size() - 1 - config_.keep_runs : 0;
+  for (std::size_t r = 0; r < kept_from; ++r) {
+    candidates.insert(candidates.end(), runs[r].begin(), runs[r].end());
+  }
+  const auto& now_running = runs.back();
+  for (const auto& file : now_running) {
+    if (file != current) candidates.push_back(file);
+  }
+  std::size_t count = files.size();
+  for (const auto& file : candidates) {
     if (count <= config_.keep_files) break;
     if (file == current) continue;
     std::error_code ec;

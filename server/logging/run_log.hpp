@@ -12,8 +12,9 @@
 //  - everything appended is written to the file (write(2), so it survives a crash of this
 //    process) within flush_interval (<= 1 s) and synced to the disk (fdatasync) at least once a
 //    second, so a crash loses at most the last second;
-//  - files rotate by size, the newest keep_files are kept; every start opens a new file with the
-//    next index (O_EXCL), so nothing old is ever overwritten.
+//  - files rotate by size, the newest keep_files are kept, except that the last keep_runs earlier
+//    runs are never deleted (a flood in this run deletes this run's older files); every start
+//    opens a new file with the next index (O_EXCL), so nothing old is ever overwritten.
 //
 // Line format: {"seq":N,"t":"<UTC ISO-8601>","mono":<steady s>,"type":"<type>", ...fields}.
 
@@ -45,8 +46,13 @@ struct RunLogConfig {
   std::string base_name{"run"};           ///< files are <base>-<index>-<UTC>.jsonl
   std::size_t max_file_bytes{64u << 20};  ///< rotate before a file exceeds this [bytes]
   std::size_t keep_files{20};             ///< newest files kept (this run's and older runs')
-  std::size_t queue_capacity{8192};       ///< records waiting; beyond it state is dropped
-  std::size_t critical_capacity{65536};   ///< hard bound for critical records waiting
+  /// Earlier runs retention never deletes: the last keep_runs runs before this one are kept
+  /// whole (and this run's current file). To stay within keep_files the runs before those go
+  /// first, then this run's own older files; so one client flooding this run can never wipe
+  /// the runs before it (issue #16). The files of the kept runs may exceed keep_files.
+  std::size_t keep_runs{3};
+  std::size_t queue_capacity{8192};      ///< records waiting; beyond it state is dropped
+  std::size_t critical_capacity{65536};  ///< hard bound for critical records waiting
   std::chrono::milliseconds flush_interval{std::chrono::milliseconds(200)};  ///< <= 1 s
   bool sync_to_disk{true};  ///< fdatasync once a second (power-loss bound)
   bool start_writer{true};  ///< false: queue only until start() (tests)

@@ -131,6 +131,23 @@ TEST_F(AuditLogTest, QueryFiltersTheRecentWindowWhichIsBounded) {
   EXPECT_NE(all[0].time.mono, std::chrono::steady_clock::time_point{}) << "time not stamped";
 }
 
+// Issue #16 (defect 4): a refused 64 KB set_params was written in full, once per message.
+TEST_F(AuditLogTest, ValuesAndReasonsAreBoundedInSize) {
+  AuditLog audit(nullptr);
+  AuditEntry e = refused_goal();
+  e.new_value = json{{"z_safe", std::string(64 * 1024, 'x')}};
+  e.old_value = json::array({1, 2, 3});
+  e.reason = std::string(10000, 'r');
+  audit.record(e);
+  const AuditEntry got = audit.query().back();
+  EXPECT_TRUE(got.new_value.value("truncated", false));
+  EXPECT_GT(got.new_value.value("bytes", std::size_t{0}), 64u * 1024);
+  EXPECT_LE(got.new_value.dump().size(), kMaxAuditValueBytes);
+  EXPECT_EQ(got.old_value, json::array({1, 2, 3})) << "small values are written as they are";
+  EXPECT_LE(got.reason.size(), kMaxAuditReasonBytes);
+  EXPECT_LE(audit_to_json(got).dump().size(), 3 * kMaxAuditValueBytes);
+}
+
 TEST_F(AuditLogTest, CallerTimeStampIsKept) {
   AuditLog audit(nullptr);
   AuditEntry e = param_change();

@@ -232,11 +232,34 @@ TEST_F(RunLogTest, RestartStartsANewFileAndNeverOverwritesAnOldOne) {
 TEST_F(RunLogTest, RetentionAcrossRestartsKeepsTheNewestFiles) {
   RunLogConfig c = config();
   c.keep_files = 2;
+  c.keep_runs = 1;  // (the last earlier run is never deleted: see the flood test below)
   for (int run = 1; run <= 4; ++run) RunLog(c).append("event", json{{"run", run}});
   const auto files = list_run_log_files(dir);
   ASSERT_EQ(files.size(), 2u);
   EXPECT_EQ(read_run_log_file(files[0])[1]["run"], 3);
   EXPECT_EQ(read_run_log_file(files[1])[1]["run"], 4);
+}
+
+// Issue #16 (defect 4): a flood within one run rolled the whole retention over and deleted
+// every earlier run. Now that run deletes its own older files; the last keep_runs runs stay.
+TEST_F(RunLogTest, AFloodInThisRunNeverDeletesTheLastEarlierRuns) {
+  RunLogConfig c = config();
+  c.max_file_bytes = 4096;
+  c.keep_files = 4;
+  c.keep_runs = 2;
+  for (int run = 1; run <= 3; ++run) RunLog(c).append("event", json{{"run", run}});
+  const std::string padding(80, 'p');
+  {
+    RunLog log(c);
+    for (int i = 0; i < 600; ++i) log.append("event", json{{"i", i}, {"pad", padding}});
+  }
+  std::vector<int> runs_left;
+  for (const auto& file : list_run_log_files(dir)) {
+    const auto records = read_run_log_file(file);
+    if (records.size() > 1 && records[1].contains("run")) runs_left.push_back(records[1]["run"]);
+  }
+  EXPECT_THAT(runs_left, ::testing::ElementsAre(2, 3)) << "run 1 may go, runs 2 and 3 stay";
+  EXPECT_EQ(all_records("event").back()["i"], 599) << "the flood's newest records are kept";
 }
 
 TEST_F(RunLogTest, ForeignFilesInTheDirectoryAreLeftAlone) {
@@ -245,6 +268,7 @@ TEST_F(RunLogTest, ForeignFilesInTheDirectoryAreLeftAlone) {
   std::ofstream(dir / "run-xyz.jsonl") << "not ours";
   RunLogConfig c = config();
   c.keep_files = 1;
+  c.keep_runs = 0;
   for (int run = 0; run < 3; ++run) RunLog{c};
   EXPECT_TRUE(fs::exists(dir / "notes.txt"));
   EXPECT_TRUE(fs::exists(dir / "run-xyz.jsonl"));
