@@ -120,6 +120,13 @@ class ParamTable {
         result.message = name + " = " + format_number(v) + unit + " is invalid: must be finite";
         return result;
       }
+      // Not a physical quantity: a subnormal (z_safe = 1e-320 m) or a negative zero. Both
+      // passed the range check and reached the controller (issue #16).
+      if (std::fpclassify(v) == FP_SUBNORMAL || (v == 0.0 && std::signbit(v))) {
+        result.message = name + " = " + format_number(v) + unit +
+                         " is invalid: subnormal numbers and -0 are not physical values";
+        return result;
+      }
       if (v < f->spec.min) {
         result.message = name + " = " + format_number(v) + unit +
                          " is invalid: must be >= " + format_number(f->spec.min) + unit;

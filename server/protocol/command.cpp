@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <initializer_list>
+#include <set>
+#include <string>
+#include <vector>
 
 #include "server/params/format_number.hpp"
 
@@ -134,6 +137,20 @@ bool parse_pose(const json& value, std::string_view field, Pose2* pose, std::str
       return false;
     }
   }
+  // yaw = 1e308 was accepted and wrapped to whatever fmod gave: a heading is within a few
+  // turns, anything beyond is a client bug, not an angle.
+  if (std::abs(p.yaw) > protocol::kMaxYaw) {
+    *message = prefix + "yaw = " + format_number(p.yaw) + " rad is invalid: must be within +-" +
+               std::to_string(static_cast<int>(protocol::kMaxYaw)) + " rad";
+    return false;
+  }
+  for (auto [name, v] : {std::pair{"x", p.x}, std::pair{"y", p.y}, std::pair{"yaw", p.yaw}}) {
+    if (std::fpclassify(v) == FP_SUBNORMAL || (v == 0.0 && std::signbit(v))) {
+      *message = prefix + name + " = " + format_number(v) +
+                 " is invalid: subnormal numbers and -0 are not physical values";
+      return false;
+    }
+  }
   p.yaw = wrap_angle(p.yaw);
   *pose = p;
   return true;
@@ -145,11 +162,44 @@ ParseResult parse_command(std::string_view text) {
                                           " bytes is too large: limit is " +
                                           std::to_string(protocol::kMaxClientMessageBytes));
   }
-  json message = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (message.is_discarded()) {
-    return error(ErrorCode::MalformedJson, "message is not valid JSON");
-  }
+  std::string why;
+  json message = parse_json_strict(text, &why);
+  if (message.is_discarded()) return error(ErrorCode::MalformedJson, why);
   return parse_command_json(message);
+}
+
+json parse_json_strict(std::string_view text, std::string* why) {
+  // The keys of each open object (bounded by the message size, itself bounded).
+  std::vector<std::set<std::string>> keys;
+  std::string duplicate;
+  const json::parser_callback_t check = [&](int /*depth*/, json::parse_event_t event,
+                                            json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+        keys.emplace_back();
+        break;
+      case json::parse_event_t::object_end:
+        if (!keys.empty()) keys.pop_back();
+        break;
+      case json::parse_event_t::key:
+        if (!keys.empty() && duplicate.empty()) {
+          const auto& name = parsed.get_ref<const std::string&>();
+          if (!keys.back().insert(name).second) duplicate = name;
+        }
+        break;
+      default:
+        break;
+    }
+    return true;
+  };
+  json value = json::parse(text, check, /*allow_exceptions=*/false);
+  if (value.is_discarded()) {
+    *why = "message is not valid JSON";
+  } else if (!duplicate.empty()) {
+    *why = "key \"" + shorten(duplicate) + "\" appears twice in one object: send it once";
+    value = json(json::value_t::discarded);
+  }
+  return value;
 }
 
 ParseResult parse_command_json(const json& message) {

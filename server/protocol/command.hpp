@@ -70,6 +70,10 @@ using ParseResult = std::variant<Command, CommandError>;
 
 /// Parses one client message. Sizes beyond kMaxClientMessageBytes are refused unread.
 ParseResult parse_command(std::string_view text);
+/// Parses JSON text, refusing a key repeated within one object (RFC 8259 leaves its meaning
+/// open: {"op":"cancel","op":"estop"} ran the estop, a proxy or log reader may see cancel).
+/// Returns a discarded value on error, with the reason in *why.
+nlohmann::json parse_json_strict(std::string_view text, std::string* why);
 
 /// Parses an already decoded JSON value (used by the HTTP API after mapping its routes).
 ParseResult parse_command_json(const nlohmann::json& message);

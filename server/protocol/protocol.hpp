@@ -29,6 +29,8 @@ inline constexpr double kMaxRateHz = 50.0;
 inline constexpr double kDefaultRateHz = 20.0;
 /// Largest |coordinate| accepted in a pose [m]: far beyond any map, small enough to be sane.
 inline constexpr double kMaxCoordinate = 1.0e5;
+/// [rad] Largest |yaw| accepted in a pose (then wrapped to (-pi, pi]).
+inline constexpr double kMaxYaw = 100.0;
 
 namespace op {
 inline constexpr std::string_view kGoal = "goal";

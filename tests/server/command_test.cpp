@@ -47,6 +47,30 @@ TEST(Command, StringIdIsEchoedAndYawIsWrapped) {
   EXPECT_NEAR(c.pose.yaw, 7.0 - 2.0 * std::numbers::pi, 1e-12);
 }
 
+// Issue #16 (defect 12): {"op":"cancel","op":"estop"} ran the estop (the last key won).
+TEST(Command, DuplicateKeysAreRefusedAtAnyDepth) {
+  EXPECT_EQ(bad(R"({"op":"cancel","op":"estop"})").code, ErrorCode::MalformedJson);
+  EXPECT_THAT(bad(R"({"op":"cancel","op":"estop"})").message, HasSubstr("\"op\" appears twice"));
+  EXPECT_EQ(bad(R"({"op":"goal","pose":{"x":1,"y":0,"yaw":0,"x":5}})").code,
+            ErrorCode::MalformedJson);
+  // The same key in different objects is fine.
+  ok(R"({"op":"mission","goals":[{"x":1,"y":0,"yaw":0},{"x":2,"y":0,"yaw":0}]})");
+  std::string why;
+  EXPECT_TRUE(parse_json_strict(R"({"a":{"a":1},"b":[{"a":1},{"a":2}]})", &why).is_object());
+}
+
+// Issue #16 (defect 12): yaw = 1e308 was wrapped into some angle; subnormals and -0 are no
+// physical values either.
+TEST(Command, NonPhysicalPoseValuesAreRefused) {
+  EXPECT_THAT(bad(R"({"op":"goal","pose":{"x":0,"y":0,"yaw":1e308}})").message, HasSubstr("yaw"));
+  EXPECT_THAT(bad(R"({"op":"goal","pose":{"x":0,"y":0,"yaw":101}})").message, HasSubstr("yaw"));
+  EXPECT_THAT(bad(R"({"op":"goal","pose":{"x":1e-320,"y":0,"yaw":0}})").message,
+              HasSubstr("not physical"));
+  EXPECT_THAT(bad(R"({"op":"goal","pose":{"x":-0.0,"y":0,"yaw":0}})").message,
+              HasSubstr("not physical"));
+  ok(R"({"op":"goal","pose":{"x":0,"y":0,"yaw":-99}})");
+}
+
 TEST(Command, EveryOpOfTheProtocolParses) {
   EXPECT_EQ(
       ok(R"({"op":"mission","goals":[{"x":1,"y":2,"yaw":0},{"x":3,"y":4,"yaw":1}]})").goals.size(),

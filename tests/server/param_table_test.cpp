@@ -86,6 +86,18 @@ TEST(ParamTable, RefusesUnknownNamesWrongTypesNonIntegersAndInfinity) {
   EXPECT_THAT(table.apply({}, json::object(), &out).message, HasSubstr("non-empty"));
 }
 
+// Issue #16 (defect 12): z_safe = 1e-320 (subnormal) and -0.0 passed the range check.
+TEST(ParamTable, RefusesSubnormalsAndNegativeZero) {
+  const auto table = make_param_table();
+  ServerParams out;
+  for (const double v : {1e-320, -0.0}) {
+    const auto r = table.apply({}, json{{"z_safe", v}}, &out);
+    EXPECT_FALSE(r.ok) << v;
+    EXPECT_THAT(r.message, HasSubstr("not physical")) << v;
+  }
+  EXPECT_TRUE(table.apply({}, json{{"z_safe", 0.0}}, &out).ok) << "+0 is a value";
+}
+
 TEST(ParamTable, CrossFieldRulesComeFromTheController) {
   const auto table = make_param_table();
   ServerParams p;
