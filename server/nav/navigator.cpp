@@ -208,7 +208,24 @@ void Navigator::finish_goal(GoalResult result, double t, const char* why) {
   }
 }
 
+void Navigator::latch_fault(double t, const char* what) {
+  // A device fault stops the robot for good: the goal pauses and only an operator's resume
+  // drives it again (issue #16: skipping the step let it drive off by itself once the data came
+  // back). Planning counts too: the plan would otherwise start the drive unattended.
+  if (estop_ || (state_ != NavState::Driving && state_ != NavState::Planning)) return;
+  state_ = NavState::Paused;
+  fault_.assign(what);
+  emit(EventLevel::Error, t, "%s: navigation paused; fix it, then press Resume (op \"resume\")",
+       what);
+}
+
 void Navigator::handle(const NavCommand& cmd, double t) {
+  // An operator's decision about the goal ends the fault latch (a resume into a fault that
+  // persists latches again at the next step).
+  if (cmd.op == NavOp::Resume || cmd.op == NavOp::Goal || cmd.op == NavOp::Mission ||
+      cmd.op == NavOp::Cancel) {
+    fault_.assign("");
+  }
   switch (cmd.op) {
     case NavOp::Goal:
     case NavOp::Mission: {
@@ -316,7 +333,10 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
       have_last_pose_ = false;
     }
     pose_ = compose(map_from_odom_, base.odom_pose);
-    if (base_lost_reported_) emit(EventLevel::Info, t, "base link restored");
+    if (base_lost_reported_) {
+      emit(EventLevel::Info, t,
+           fault_.empty() ? "base link restored" : "base link restored: press Resume to go on");
+    }
     base_lost_reported_ = false;
   } else if (!base_lost_reported_) {
     emit(EventLevel::Error, t, "base link %s: robot stopped", hardware::to_string(base.link));
@@ -330,13 +350,27 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     scan_ok = age <= config_.stale_scan_periods * scan->scan_period;
   }
   if (scan_ok) {
-    if (stale_reported_) emit(EventLevel::Info, t, "laser scans are arriving again");
+    if (stale_reported_) {
+      emit(EventLevel::Info, t,
+           fault_.empty() ? "laser scans are arriving again"
+                          : "laser scans are arriving again: press Resume to go on");
+    }
     stale_reported_ = false;
   } else if (!stale_reported_ && (state_ == NavState::Driving || scan != nullptr)) {
     emit(EventLevel::Error, t,
          scan == nullptr ? "no laser scan yet: robot stopped"
                          : "laser scan is stale: robot stopped");
     stale_reported_ = true;
+  }
+  if (base_ok && scan_ok) {
+    fault_since_ = -1.0;
+  } else {
+    if (fault_since_ < 0.0) fault_since_ = t;
+    if (t - fault_since_ >= config_.fault_latch_after) {
+      latch_fault(t, !base_ok          ? "base link lost"
+                     : scan == nullptr ? "no laser scan"
+                                       : "laser scan stale");
+    }
   }
 
   impl_->obstacles = {};
@@ -505,6 +539,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   f.mission_count = goal_count_;
   f.estop = estop_;
   f.estop_reason = estop_reason_;
+  f.fault = fault_;
   return command;
 }
 

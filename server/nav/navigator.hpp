@@ -25,6 +25,9 @@ struct NavigatorConfig {
   Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};  ///< laser frame in base_link
   double stale_scan_periods{2.0};  ///< scans older than this many laser periods stop the robot
   double base_state_timeout{0.3};  ///< [s] base state older than this stops the robot
+  /// [s] A device fault (stale laser, lost base link) lasting this long pauses the goal until an
+  /// operator resumes; shorter gaps (a loaded host's scheduling jitter) only hold the robot.
+  double fault_latch_after{0.5};
   /// Stall recovery (re-plan from here, turn in place toward the route, resume); its
   /// max_attempts consecutive recoveries at one place, then the goal fails.
   RecoveryConfig recovery{};
@@ -85,6 +88,8 @@ class Navigator {
   void finish_goal(GoalResult result, double t, const char* why);
   void request_plan(double t);
   void halt(NavState state);
+  /// A device fault while navigating: pause until the operator resumes (see the .cpp).
+  void latch_fault(double t, const char* what);
 
   std::unique_ptr<Impl> impl_;  // controller and route follower (allocated once, here)
   ServerParams params_;
@@ -119,6 +124,8 @@ class Navigator {
   std::uint64_t last_scan_seq_{0};
   bool stale_reported_{false};
   bool base_lost_reported_{false};
+  FixedText fault_;           ///< device fault that paused navigation; cleared by the next command
+  double fault_since_{-1.0};  ///< [s] start of the current device fault (< 0: none)
 };
 
 }  // namespace safenav::server

@@ -89,6 +89,7 @@ nlohmann::json state_message(const TelemetryFrame& f, bool with_scan) {
   m["route"] = std::move(route);
   m["mission"] = {{"index", f.mission_index}, {"count", f.mission_count}};
   m["estop"] = {{"engaged", f.estop}, {"reason", f.estop_reason.c_str()}};
+  m["fault"] = f.fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.fault.c_str());
   m["loop"] = {{"period_ms", f.loop_period_ms},
                {"overruns", f.overruns},
                {"last_cycle_ms", f.last_cycle_ms}};

@@ -67,6 +67,7 @@ struct TelemetryFrame {
   int mission_count{0};
   bool estop{false};
   FixedText estop_reason;
+  FixedText fault;  ///< device fault that paused navigation until an operator resumes ("" none)
   double loop_period_ms{0.0};  ///< configured period [ms]
   std::uint64_t overruns{0};
   double last_cycle_ms{0.0};  ///< [ms] duration of the last step

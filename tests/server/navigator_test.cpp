@@ -166,7 +166,55 @@ TEST(Navigator, StaleOrMissingScanStopsTheRobot) {
   f.t += kDt;
   const auto old = empty_scan(f.t - 1.0, f.seq++);
   EXPECT_EQ(f.nav.step(f.t, base_at({}, f.t), &old, &f.frame).v, 0.0);
-  EXPECT_GT(f.step({}).v, 0.0);  // fresh again: drives on
+}
+
+// Issue #16 (defect 5): a device fault latches. Before, a frozen laser only skipped the step and
+// the robot drove off by itself when scans came back; now the goal pauses until an operator
+// resumes, with an event that says why and how, and the state says which fault.
+TEST(Navigator, StaleLaserPausesTheGoalUntilAnOperatorResumes) {
+  Fixture f;
+  f.goal({3.0, 0.0, 0.0});
+  f.answer_straight();
+  for (int i = 0; i < 20; ++i) f.step({});
+  f.events();
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(f.step({}, /*with_scan=*/false).v, 0.0);  // 0.1 s gap
+  EXPECT_EQ(f.nav.state(), NavState::Driving) << "a gap shorter than fault_latch_after";
+  EXPECT_GT(f.step({}).v, 0.0);
+  for (int i = 0; i < 40; ++i) EXPECT_EQ(f.step({}, /*with_scan=*/false).v, 0.0);  // 1 s frozen
+  EXPECT_EQ(f.nav.state(), NavState::Paused);
+  EXPECT_STREQ(f.frame.fault.c_str(), "no laser scan");
+  EXPECT_THAT(f.events(), HasSubstr("press Resume"));
+  for (int i = 0; i < 80; ++i) EXPECT_EQ(f.step({}).v, 0.0) << "fresh scans, no command: i " << i;
+  EXPECT_EQ(f.frame.nav, NavState::Paused);
+  EXPECT_THAT(f.events(), HasSubstr("arriving again: press Resume"));
+  f.send(NavOp::Resume);
+  Twist2 cmd;
+  for (int i = 0; i < 20; ++i) cmd = f.step({});
+  EXPECT_GT(cmd.v, 0.0);
+  EXPECT_EQ(f.frame.nav, NavState::Driving);
+  EXPECT_TRUE(f.frame.fault.empty());
+}
+
+TEST(Navigator, LostBaseLinkPausesTheGoalUntilAnOperatorResumes) {
+  Fixture f;
+  f.goal({3.0, 0.0, 0.0});
+  f.answer_straight();
+  for (int i = 0; i < 20; ++i) f.step({});
+  for (int i = 0; i < 40; ++i) {  // link lost for 1 s
+    f.t += kDt;
+    auto scan = empty_scan(f.t, f.seq++);
+    auto lost = base_at({}, f.t);
+    lost.link = hardware::LinkState::Lost;
+    EXPECT_EQ(f.nav.step(f.t, lost, &scan, &f.frame).v, 0.0);
+  }
+  EXPECT_STREQ(f.frame.fault.c_str(), "base link lost");
+  for (int i = 0; i < 80; ++i) EXPECT_EQ(f.step({}).v, 0.0) << "link back, no command: i " << i;
+  EXPECT_EQ(f.nav.state(), NavState::Paused);
+  EXPECT_EQ(f.nav.goal_records()[0].result, GoalResult::Active);  // paused, not lost
+  f.send(NavOp::Resume);
+  Twist2 cmd;
+  for (int i = 0; i < 20; ++i) cmd = f.step({});
+  EXPECT_GT(cmd.v, 0.0);
 }
 
 TEST(Navigator, LostOrNonFiniteBaseStateStopsTheRobot) {

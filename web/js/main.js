@@ -279,7 +279,8 @@ conn.addEventListener('state', (e) => {
   missionPanel.showProgress($('mission-progress'), s);
   plots?.push(s);
   estop.show(Boolean(s.estop?.engaged), s.estop?.reason ?? '', conn.isOpen);
-  chip('nav-chip', `nav: ${s.nav ?? '?'}`, s.nav === 'estop' || s.nav === 'failed' ? 'error' : s.nav === 'driving' || s.nav === 'planning' ? 'active' : s.nav === 'reached' ? 'ok' : 'idle');
+  if (s.fault) chip('nav-chip', `nav: ${s.nav ?? '?'} (${s.fault}: press resume)`, 'error');
+  else chip('nav-chip', `nav: ${s.nav ?? '?'}`, s.nav === 'estop' || s.nav === 'failed' ? 'error' : s.nav === 'driving' || s.nav === 'planning' ? 'active' : s.nav === 'reached' ? 'ok' : 'idle');
   chip('mode-chip', `mode: ${s.mode ?? '?'}`, s.mode === 'z2' ? 'warn' : 'ok');
   if (s.nav !== lastNav && lastNav !== null) log.add(s.nav === 'failed' ? 'error' : 'info', `navigation: ${lastNav} → ${s.nav}`);
   lastNav = s.nav;

@@ -66,7 +66,12 @@ export class StatusPanel {
     this.set('estop', estop ? `ENGAGED${s.estop.reason ? ': ' + s.estop.reason : ''}` : 'released', estop ? 'error' : 'ok');
     const m = s.mission;
     const mission = m && m.count > 0 ? ` · mission ${Math.min(m.index + 1, m.count)}/${m.count}` : '';
-    this.set('nav', `${s.nav ?? '?'}${mission}`, NAV_LEVEL[s.nav] ?? 'warn');
+    if (s.fault) {
+      // A device fault paused the goal: only the operator's resume drives on (docs/safety.md).
+      this.set('nav', `${s.nav ?? '?'}${mission} · ${s.fault}: fix it, then press resume`, 'error');
+    } else {
+      this.set('nav', `${s.nav ?? '?'}${mission}`, NAV_LEVEL[s.nav] ?? 'warn');
+    }
     this.set('mode', `${s.mode ?? '?'} · V1 ${fixed(s.V1, 3)}`);
     const qpOk = String(s.qp?.status ?? '').toLowerCase() === 'optimal';
     const control = s.control_status ? ` · control ${s.control_status}` : '';
