@@ -4,6 +4,7 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -32,13 +33,40 @@ double number(const YAML::Node& node, const std::string& where) {
   return v;
 }
 
+double bounded(const YAML::Node& node, const std::string& where, double lo, double hi,
+               const char* unit) {
+  const double v = number(node, where);
+  if (v < lo || v > hi) {
+    throw std::invalid_argument(where + " = " + std::to_string(v) + " " + unit +
+                                " is out of range [" + std::to_string(lo) + ", " +
+                                std::to_string(hi) + "]");
+  }
+  return v;
+}
+
+// A wait or timeout [s]: > 0 (>= 0 for waits), at most a day.
+double seconds(const YAML::Node& node, const std::string& where, bool zero_ok) {
+  const double v = bounded(node, where, 0.0, kMaxMissionSeconds, "s");
+  if (!zero_ok && v <= 0) throw std::invalid_argument(where + " must be > 0 s");
+  return v;
+}
+
 Pose2 pose(const YAML::Node& node, const std::string& where) {
   if (!node.IsMap()) throw std::invalid_argument(where + " must be a map {x, y, yaw}");
   for (const char* key : {"x", "y"}) {
     if (!node[key]) throw std::invalid_argument(where + "." + key + " is missing");
   }
-  return {number(node["x"], where + ".x"), number(node["y"], where + ".y"),
-          node["yaw"] ? number(node["yaw"], where + ".yaw") : 0.0};
+  return {bounded(node["x"], where + ".x", -kMaxMissionCoordinate, kMaxMissionCoordinate, "m"),
+          bounded(node["y"], where + ".y", -kMaxMissionCoordinate, kMaxMissionCoordinate, "m"),
+          node["yaw"] ? bounded(node["yaw"], where + ".yaw", -kMaxMissionYaw, kMaxMissionYaw, "rad")
+                      : 0.0};
+}
+
+void check_step_count(std::size_t n, const std::string& where) {
+  if (n > kMaxMissionSteps) {
+    throw std::invalid_argument(where + ": " + std::to_string(n) + " steps is too many: at most " +
+                                std::to_string(kMaxMissionSteps));
+  }
 }
 
 nlohmann::json yaml_to_json_numbers(const YAML::Node& node, const std::string& where) {
@@ -65,6 +93,11 @@ double thread_cpu_seconds() {
 }  // namespace
 
 Mission parse_mission(const std::string& text, const std::string& where) {
+  if (text.size() > kMaxMissionFileBytes) {
+    throw std::invalid_argument(where + ": " + std::to_string(text.size()) +
+                                " bytes is too large: at most " +
+                                std::to_string(kMaxMissionFileBytes));
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -77,8 +110,7 @@ Mission parse_mission(const std::string& text, const std::string& where) {
     const std::string key = item.first.as<std::string>();
     if (key == "steps" || key == "goals") continue;
     if (key == "timeout") {
-      m.timeout = number(item.second, where + ": timeout");
-      if (m.timeout <= 0) throw std::invalid_argument(where + ": timeout must be > 0 s");
+      m.timeout = seconds(item.second, where + ": timeout", false);
     } else if (key == "initial_pose") {
       m.initial_pose = pose(item.second, where + ": initial_pose");
     } else if (key == "map") {
@@ -90,17 +122,19 @@ Mission parse_mission(const std::string& text, const std::string& where) {
   // "goals: [...]" is shorthand for a list of goal steps.
   if (const auto goals = root["goals"]) {
     if (!goals.IsSequence()) throw std::invalid_argument(where + ": goals must be a list");
+    check_step_count(goals.size(), where);
     for (std::size_t i = 0; i < goals.size(); ++i) {
       MissionStep s;
       s.goal = pose(goals[i], where + ": goals[" + std::to_string(i) + "]");
       if (goals[i]["timeout"])
-        s.timeout =
-            number(goals[i]["timeout"], where + ": goals[" + std::to_string(i) + "].timeout");
+        s.timeout = seconds(goals[i]["timeout"],
+                            where + ": goals[" + std::to_string(i) + "].timeout", false);
       m.steps.push_back(s);
     }
   }
   if (const auto steps = root["steps"]) {
     if (!steps.IsSequence()) throw std::invalid_argument(where + ": steps must be a list");
+    check_step_count(steps.size() + m.steps.size(), where);
     for (std::size_t i = 0; i < steps.size(); ++i) {
       const std::string at = where + ": steps[" + std::to_string(i) + "]";
       const YAML::Node s = steps[i];
@@ -108,12 +142,10 @@ Mission parse_mission(const std::string& text, const std::string& where) {
       if (s["goal"]) {
         step.kind = MissionStep::Kind::Goal;
         step.goal = pose(s["goal"], at + ".goal");
-        if (s["timeout"]) step.timeout = number(s["timeout"], at + ".timeout");
-        if (step.timeout <= 0) throw std::invalid_argument(at + ".timeout must be > 0 s");
+        if (s["timeout"]) step.timeout = seconds(s["timeout"], at + ".timeout", false);
       } else if (s["wait"]) {
         step.kind = MissionStep::Kind::Wait;
-        step.wait = number(s["wait"], at + ".wait");
-        if (step.wait < 0) throw std::invalid_argument(at + ".wait must be >= 0 s");
+        step.wait = seconds(s["wait"], at + ".wait", true);
       } else if (s["params"]) {
         step.kind = MissionStep::Kind::Params;
         step.values = yaml_to_json_numbers(s["params"], at + ".params");
@@ -262,8 +294,8 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   for (const MissionStep& step : mission.steps) {
     if (failed || t >= mission.timeout) break;
     if (step.kind == MissionStep::Kind::Wait) {
-      const double end = t + step.wait;
-      while (t < end) cycle();  // cycle() advances t
+      const double end = std::min(t + step.wait, mission.timeout);  // waits end with it
+      while (t < end) cycle();                                      // cycle() advances t
       continue;
     }
     if (step.kind == MissionStep::Kind::Params) {

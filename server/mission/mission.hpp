@@ -30,6 +30,14 @@ struct Mission {
   double timeout{600.0};                     ///< [s] whole mission
 };
 
+/// Bounds of a mission file (issue #16: 10^6 goals took 3.5 GB, `wait: 1e308` never ended).
+/// Beyond them the file is bad input (std::invalid_argument: safenav-mission exits 2).
+inline constexpr std::size_t kMaxMissionFileBytes = 1u << 20;  ///< [bytes]
+inline constexpr std::size_t kMaxMissionSteps = 1000;          ///< goals + waits + params steps
+inline constexpr double kMaxMissionSeconds = 86400.0;          ///< [s] any timeout or wait: one day
+inline constexpr double kMaxMissionCoordinate = 1e5;           ///< [m] |x|, |y| of a pose
+inline constexpr double kMaxMissionYaw = 100.0;  ///< [rad] |yaw| (wrapped to (-pi, pi])
+
 /// Parses a mission file; throws std::invalid_argument naming the file, step and field.
 Mission load_mission(const std::filesystem::path& file);
 /// Parses mission text (YAML or JSON); `where` names the source in messages.

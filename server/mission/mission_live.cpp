@@ -383,7 +383,8 @@ MissionReport LiveRun::run(const Mission& mission) {
         if (!report_.goals.empty() && report_.goals.back().violations > 0)
           end(MissionEnd::GoalFailed, "clearance below z_safe while driving to a goal");
       } else if (step.kind == MissionStep::Kind::Wait) {
-        const double until = seconds_since(t0_) + step.wait;
+        // The mission timeout bounds waits too.
+        const double until = std::min(seconds_since(t0_) + step.wait, deadline);
         while (seconds_since(t0_) < until && pump(std::min(0.05, until - seconds_since(t0_))) &&
                healthy()) {
         }
