@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
     if (!config_file.empty()) load_config_file(config_file, &rc, &nc);
     if (!map.empty()) rc.map_yaml = map;
     if (!listen.empty()) nc.listen = listen;
+    nc.listen = resolve_listen_address(nc.listen);
     if (port >= 0) nc.port = port;
     if (!base.empty()) rc.base = parse_base_spec(base);
     if (!laser.empty()) rc.laser = parse_laser_spec(laser);

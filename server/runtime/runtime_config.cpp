@@ -1,5 +1,6 @@
 #include "server/runtime/runtime_config.hpp"
 
+#include <arpa/inet.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -253,6 +254,25 @@ void load_config_file(const std::filesystem::path& file, RuntimeConfig* rc, Netw
       throw std::invalid_argument(where + "unknown key '" + key + "'");
     }
   }
+}
+
+std::string resolve_listen_address(std::string_view listen) {
+  std::string text(listen);
+  if (text.size() >= 2 && text.front() == '[' && text.back() == ']') {
+    text = text.substr(1, text.size() - 2);
+  }
+  if (text.empty()) return text;
+  std::string lower = text;
+  for (char& c : lower) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+  if (lower == "localhost") return "127.0.0.1";
+  in_addr v4{};
+  in6_addr v6{};
+  if (inet_pton(AF_INET, text.c_str(), &v4) == 1 || inet_pton(AF_INET6, text.c_str(), &v6) == 1) {
+    return text;
+  }
+  throw std::invalid_argument("listen address '" + std::string(listen) +
+                              "' is invalid: must be a numeric IP address (127.0.0.1, ::1, an "
+                              "interface's address, 0.0.0.0 for all) or localhost");
 }
 
 }  // namespace safenav::server

@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "controller/pose.hpp"
@@ -69,6 +70,12 @@ logging::RunLogConfig parse_log_config(const YAML::Node& section,
 /// current values). Parameters go through the same validation as set_params.
 void load_config_file(const std::filesystem::path& file, RuntimeConfig* runtime,
                       NetworkConfig* network);
+
+/// The listen address as the socket layer takes it: a numeric IPv4/IPv6 address (brackets
+/// removed), "" for all interfaces, "localhost" as 127.0.0.1. Any other name is refused with
+/// std::invalid_argument: lws would take it for an interface name, find none, and listen
+/// nowhere while the banner printed a URL (issue #16).
+std::string resolve_listen_address(std::string_view listen);
 
 /// Applies "name=value" overrides (from --param) to params, all validated.
 void apply_param_overrides(const std::vector<std::string>& overrides, ServerParams* params);
