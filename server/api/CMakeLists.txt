@@ -5,6 +5,9 @@ add_library(safenav_api STATIC
   ws_server.cpp
   ws_session.cpp
   http_api.cpp
+  refusal_ledger.cpp
+  request_headers.cpp
+  static_files.cpp
 )
 target_link_libraries(safenav_api
   PUBLIC safenav_runtime safenav_security safenav_logging

@@ -157,6 +157,7 @@ void AccessGate::close(const SessionInfo& session) {
   const auto now = Clock::now();
   std::erase_if(operators_, [&](const OperatorSession& o) { return o.session == session.id; });
   if (request_ && request_->session == session.id) request_.reset();
+  write_summaries(refusals_.closed(session.id));
   if (const auto expiry = acl_.close(session.id, now)) {
     stop_robot("control lease of " + expiry->holder_name + " ended (" + expiry->reason +
                "): robot paused");
@@ -187,6 +188,11 @@ void AccessGate::poll() {
                "): robot paused");
   }
   prune_request(now);
+  if (now - last_summary_ >= kRefusalReportPeriod) {
+    last_summary_ = now;
+    write_summaries(refusals_.take());
+    write_failed_auth();
+  }
 }
 
 void AccessGate::prune_request(Clock::time_point now) {
@@ -268,6 +274,55 @@ void AccessGate::audit(const SessionInfo& session, const Command& cmd, const Rep
   audit_->record(std::move(e));
 }
 
+void AccessGate::account(SessionInfo* session, const Command& cmd, const Reply& reply,
+                         const json& old_value) {
+  if (reply.ok) {
+    refusals_.accepted(session->id);
+    audit(*session, cmd, reply, old_value);
+    return;
+  }
+  if (reply.code == ErrorCode::RateLimited) {
+    refusals_.count(session->id, session->peer, "rate_limited");
+  } else if (cmd.op != Op::Auth) {
+    audit(*session, cmd, reply, old_value);  // (failed tokens: per peer, from the acl)
+  }
+  if (refusals_.refused(session->id)) {
+    session->close_requested = true;
+    const std::string why =
+        "session closed: " + std::to_string(kMaxRefusalsInARow) + " messages refused in a row";
+    spdlog::warn("session {} ({}): {}", session->id, session->peer, why);
+    audit_record(session->id, session->peer, "close", nullptr, why);
+  }
+}
+
+void AccessGate::write_summaries(const std::vector<RefusalLedger::Summary>& summaries) {
+  for (const auto& s : summaries) {
+    audit_record(
+        s.session, s.peer, s.what, json{{"refused", s.count}},
+        std::to_string(s.count) + " refused (" + s.what + "), counted, not written singly");
+  }
+}
+
+void AccessGate::write_failed_auth() {
+  for (const auto& [peer, count] : acl_.take_failed_auth_counts()) {
+    audit_record("", peer, "auth", json{{"failed", count}},
+                 std::to_string(count) + " failed authentication(s) from " + peer);
+  }
+}
+
+void AccessGate::audit_record(std::string session, std::string peer, std::string op, json value,
+                              std::string reason) {
+  if (audit_ == nullptr) return;
+  logging::AuditEntry e;
+  e.session = std::move(session);
+  e.peer = std::move(peer);
+  e.op = std::move(op);
+  e.new_value = std::move(value);
+  e.accepted = false;
+  e.reason = std::move(reason);
+  audit_->record(std::move(e));
+}
+
 Reply AccessGate::handle(const Command& cmd, SessionInfo* session) {
   const auto now = Clock::now();
   const Operation op = operation_of(cmd.op);
@@ -280,7 +335,6 @@ Reply AccessGate::handle(const Command& cmd, SessionInfo* session) {
     if (principal && security::permits(*principal, op)) {
       const auto outcome = acl_.lease_request(session->id, Operation::lease_acquire, {}, now);
       took_control = outcome.status == security::LeaseStatus::ok;
-      if (took_control) event("info", acl_.display_name(session->id) + " took control");
     }
   }
   const security::Admission admission = acl_.admit(session->id, op, now);
@@ -294,8 +348,15 @@ Reply AccessGate::handle(const Command& cmd, SessionInfo* session) {
     old_value = value_before(cmd);
     reply = execute_checked(cmd, *session);
   }
-  if (took_control && reply.ok) reply.result["control"] = "acquired";
-  audit(*session, cmd, reply, old_value);
+  if (took_control && reply.ok) {
+    reply.result["control"] = "acquired";
+    event("info", acl_.display_name(session->id) + " took control");
+  } else if (took_control) {
+    // The command was refused (e.g. during an emergency stop): it must not leave its sender
+    // holding control (issue #16). Nobody held it before, so nothing else changes.
+    (void)acl_.lease_request(session->id, Operation::lease_release, {}, now);
+  }
+  account(session, cmd, reply, old_value);
   prune_request(Clock::now());
   return reply;
 }
@@ -336,6 +397,10 @@ Reply AccessGate::run_session_op(const Command& cmd, SessionInfo* session) {
       if (!a.allowed) return Reply::refused(code_of(a.code), a.message);
       session->role = roles_of(session->id);
       refresh_operator(session->id);
+      if (const auto expiry = acl_.principal_changed(session->id)) {
+        stop_robot("control lease of " + expiry->holder_name + " ended (" + expiry->reason +
+                   "): robot paused");
+      }
       return Reply::accepted({{"name", acl_.display_name(session->id)},
                               {"roles", session->role},
                               {"control", control_json()}});
@@ -430,16 +495,19 @@ std::optional<Reply> AccessGate::check_http_watch(const SessionInfo& request,
   const auto now = Clock::now();
   acl_.open(request.id, request.peer, now);
   std::optional<Reply> refusal;
-  const auto a = acl_.authenticate(request.id, bearer);
+  const auto a = bearer.empty() ? security::Admission{} : acl_.authenticate(request.id, bearer);
   if (bearer.empty() || !a.allowed) {
     refusal = Reply::refused(
-        ErrorCode::NotAllowed,
+        bearer.empty() ? ErrorCode::NotAllowed : code_of(a.code),
         bearer.empty() ? "authentication required: send Authorization: Bearer TOKEN" : a.message);
   } else if (const auto p = acl_.principal(request.id);
              !p || !security::permits(*p, Operation::watch)) {
     refusal = Reply::refused(ErrorCode::NotAllowed, "this token has no role that may watch");
   }
-  (void)acl_.close(request.id, now);
+  if (const auto expiry = acl_.close(request.id, now)) {
+    stop_robot("control lease of " + expiry->holder_name + " ended (" + expiry->reason +
+               "): robot paused");
+  }
   return refusal;
 }
 
@@ -477,8 +545,17 @@ Reply AccessGate::handle_http(const Command& cmd, const SessionInfo& request,
     old_value = value_before(cmd);
     reply = execute_checked(cmd, request);
   }
-  audit(request, cmd, reply, old_value);
-  (void)acl_.close(request.id, now);
+  if (!reply.ok && !principal) {
+    // A stranger's refused requests (and failed tokens, counted per peer by the acl) are
+    // written in aggregate: HTTP keep-alive made 5,600 of them a second (issue #16).
+    refusals_.count(request.id, request.peer, "unauthenticated_http");
+  } else {
+    audit(request, cmd, reply, old_value);
+  }
+  if (const auto expiry = acl_.close(request.id, now)) {
+    stop_robot("control lease of " + expiry->holder_name + " ended (" + expiry->reason +
+               "): robot paused");
+  }
   return reply;
 }
 

@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "server/api/refusal_ledger.hpp"
 #include "server/protocol/command.hpp"
 #include "server/protocol/session.hpp"
 #include "server/runtime/runtime.hpp"
@@ -35,6 +36,12 @@ class AccessGate {
   bool auth_required() const { return acl_.auth_required(); }
   /// WebSocket handshake: may a page of this origin (nullopt: no header) connect?
   security::Admission admit_origin(std::optional<std::string_view> origin) const;
+  /// Every HTTP request and WebSocket handshake: Host (DNS rebinding) and Origin checks.
+  security::Admission admit_headers(const security::HeaderField& origin,
+                                    const security::HeaderField& host,
+                                    std::string_view what) const {
+    return acl_.admit_headers(origin, host, what);
+  }
 
   /// A WebSocket session connected: registers it and fills in its role(s).
   void open(SessionInfo* session);
@@ -43,6 +50,10 @@ class AccessGate {
   /// May this session see the state stream, parameters and map? (With a token file only an
   /// authenticated principal with a role may; a stranger can still press the emergency stop.)
   bool may_watch(const SessionInfo& session) const;
+  /// True if the session has a principal (always, without a token file).
+  bool authenticated(const SessionInfo& session) const {
+    return acl_.principal(session.id).has_value();
+  }
   /// Transport-level liveness (a WebSocket pong): renews the lease of its holder.
   void alive(const SessionInfo& session);
   /// Size cap, before parsing (the reply to send if refused).
@@ -98,6 +109,15 @@ class AccessGate {
   void event(std::string_view level, const std::string& message);
   void audit(const SessionInfo& session, const Command& cmd, const Reply& reply,
              const nlohmann::json& old_value);
+  /// Audits a decision, or counts it: rate-limited refusals and failed authentications are
+  /// written in aggregate (write_summaries); a session refused kMaxRefusalsInARow times in a
+  /// row is marked for closing.
+  void account(SessionInfo* session, const Command& cmd, const Reply& reply,
+               const nlohmann::json& old_value);
+  void write_summaries(const std::vector<RefusalLedger::Summary>& summaries);
+  void write_failed_auth();
+  void audit_record(std::string session, std::string peer, std::string op, nlohmann::json value,
+                    std::string reason);
   std::string roles_of(std::string_view session) const;
 
   Runtime& runtime_;
@@ -107,6 +127,8 @@ class AccessGate {
   std::optional<ControlRequest> request_;
   std::vector<OperatorSession> operators_;  // in connection order; kept small (operators only)
   Clock::time_point started_{Clock::now()};
+  RefusalLedger refusals_;
+  Clock::time_point last_summary_{};
 };
 
 /// The access-table operation for a command (heartbeat and subscribe are "watch").

@@ -5,9 +5,13 @@
 #include <spdlog/spdlog.h>
 
 #include <cstring>
+#include <optional>
+#include <string>
 #include <string_view>
 
 #include "server/api/access_gate.hpp"
+#include "server/api/request_headers.hpp"
+#include "server/api/static_files.hpp"
 #include "server/api/ws_internal.hpp"
 #include "server/protocol/protocol.hpp"
 #include "server/runtime/runtime.hpp"
@@ -85,7 +89,14 @@ Response handle(WsServer::Impl& im, const HttpTransaction& tx) {
   if (const auto q = route.find('?'); q != std::string_view::npos) route = route.substr(0, q);
   Runtime& rt = im.runtime;
   SessionInfo who{"http", tx.peer, "operator", "http"};
-  if (im.access != nullptr) {
+  if (!tx.refusal.empty()) {
+    return json_error(tx.refusal_status,
+                      tx.refusal_status == HTTP_STATUS_FORBIDDEN ? "not_allowed" : "invalid_field",
+                      tx.refusal);
+  }
+  // Reading needs a watching role; a POST is checked as a command by handle_http (so the
+  // emergency stop needs no token, as over the WebSocket: anyone may stop).
+  if (im.access != nullptr && !tx.post) {
     if (auto refusal = im.access->check_http_watch(who, tx.bearer)) {
       return from_reply(*refusal);
     }
@@ -134,9 +145,9 @@ Response handle(WsServer::Impl& im, const HttpTransaction& tx) {
   }
   json body = nullptr;
   if (!tx.body.empty()) {
-    body = json::parse(tx.body, nullptr, false);
-    if (body.is_discarded())
-      return json_error(HTTP_STATUS_BAD_REQUEST, "malformed_json", "body is not valid JSON");
+    std::string why;
+    body = parse_json_strict(tx.body, &why);
+    if (body.is_discarded()) return json_error(HTTP_STATUS_BAD_REQUEST, "malformed_json", why);
   }
   json message;
   if (!command_for(route, body, &message)) {
@@ -163,6 +174,38 @@ void read_request_headers(lws* wsi, HttpTransaction* tx) {
       value.remove_prefix(kBearer.size());
       tx->bearer = std::string(value);
     }
+  }
+}
+
+// Content-Length sent twice (even with the same value), or not a plain decimal number: the
+// framing is ambiguous, like Content-Length with Transfer-Encoding, which lws refuses itself.
+std::optional<std::string> framing_error(lws* wsi) {
+  char value[32] = {};
+  if (lws_hdr_copy_fragment(wsi, value, sizeof value, WSI_TOKEN_HTTP_CONTENT_LENGTH, 1) >= 0) {
+    return "Content-Length is given more than once";
+  }
+  const int total = lws_hdr_total_length(wsi, WSI_TOKEN_HTTP_CONTENT_LENGTH);
+  if (total <= 0) return std::nullopt;
+  if (total >= static_cast<int>(sizeof value) ||
+      lws_hdr_copy(wsi, value, sizeof value, WSI_TOKEN_HTTP_CONTENT_LENGTH) != total) {
+    return "Content-Length is too long";
+  }
+  for (int i = 0; i < total; ++i) {
+    if (value[i] < '0' || value[i] > '9') return "Content-Length is not a decimal number";
+  }
+  return std::nullopt;
+}
+
+// Host and Origin (DNS rebinding, foreign pages): the same check as the WebSocket handshake,
+// on every HTTP API request, whatever the Content-Type.
+void check_request_headers(WsServer::Impl& im, lws* wsi, HttpTransaction* tx) {
+  if (im.access == nullptr) return;
+  const auto a = im.access->admit_headers(read_header(wsi, WSI_TOKEN_ORIGIN),
+                                          read_header(wsi, WSI_TOKEN_HOST), "HTTP request");
+  if (!a.allowed) {
+    spdlog::warn("refused HTTP request from {}: {}", tx->peer, a.message);
+    tx->refusal = a.message;
+    tx->refusal_status = HTTP_STATUS_FORBIDDEN;
   }
 }
 
@@ -201,6 +244,32 @@ int http_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, s
                    protocol::kWsSubprotocol);
       return -1;
 
+    case LWS_CALLBACK_FILTER_HTTP_CONNECTION: {
+      // Every HTTP request, before lws serves a file: the API answers its own refusals (JSON,
+      // in LWS_CALLBACK_HTTP); a static file needs this server's Host, an allowed Origin if
+      // any, and must be part of the UI.
+      const char* text = static_cast<const char*>(in);
+      const std::string_view uri = text == nullptr ? std::string_view()
+                                   : len > 0       ? std::string_view(text, len)
+                                                   : std::string_view(text);
+      if (uri.starts_with(protocol::kApiPrefix) || uri == protocol::kWsPath) return 0;
+      WsServer::Impl& im = *impl_of(wsi);
+      if (im.access != nullptr) {
+        const auto a = im.access->admit_headers(read_header(wsi, WSI_TOKEN_ORIGIN),
+                                                read_header(wsi, WSI_TOKEN_HOST), "HTTP request");
+        if (!a.allowed) {
+          spdlog::warn("refused HTTP request from {}: {}", peer_of(wsi), a.message);
+          lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN, nullptr);
+          return 1;
+        }
+      }
+      if (!is_ui_file(uri)) {
+        lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, nullptr);
+        return 1;
+      }
+      return 0;
+    }
+
     case LWS_CALLBACK_HTTP: {
       delete pss->tx;
       pss->tx = new HttpTransaction;
@@ -211,6 +280,15 @@ int http_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, s
       tx->post = lws_hdr_total_length(wsi, WSI_TOKEN_POST_URI) > 0;
       tx->peer = peer_of(wsi);
       read_request_headers(wsi, tx);
+      check_request_headers(*impl_of(wsi), wsi, tx);
+      if (auto framing = framing_error(wsi)) {
+        // Where this body ends is ambiguous: answer, then close, so no byte of it is read as
+        // the next request on this connection.
+        tx->refusal = *framing;
+        tx->refusal_status = HTTP_STATUS_BAD_REQUEST;
+        tx->close_after = true;
+        return begin_response(wsi, tx, handle(*impl_of(wsi), *tx));
+      }
       if (tx->post) {
         char length[32] = {};
         lws_hdr_copy(wsi, length, sizeof length, WSI_TOKEN_HTTP_CONTENT_LENGTH);

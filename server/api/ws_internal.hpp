@@ -43,7 +43,16 @@ struct WsSession {
   std::string rx;                         ///< fragments of the message being received
   bool rx_too_large{false};
   std::vector<unsigned char> tx;  ///< LWS_PRE + message, reused between sends
+  SteadyClock::time_point connected_at{SteadyClock::now()};
+  bool closing{false};  ///< a close was scheduled (auth deadline)
 };
+
+/// With a token file, a session that has not authenticated this long after connecting is
+/// closed (issue #16: 2,000 unauthenticated sessions sat open indefinitely) [s]. Stopping needs
+/// no token; a stranger's UI reconnects by itself and can stop again at once.
+inline constexpr std::chrono::seconds kAuthDeadline{60};
+/// With a token file, at most this many unauthenticated WebSocket sessions per peer address.
+inline constexpr std::size_t kMaxUnauthenticatedPerPeer = 16;
 
 /// One HTTP API request in flight.
 struct HttpTransaction {
@@ -54,7 +63,9 @@ struct HttpTransaction {
   std::string peer;          ///< peer address
   std::string content_type;  ///< Content-Type header of a POST
   std::string bearer;        ///< token of "Authorization: Bearer TOKEN", "" if none
-  std::string response;      ///< LWS_PRE bytes of padding, then the body
+  std::string refusal;       ///< Host / Origin / framing refusal (answered 403 or 400), "" if none
+  unsigned refusal_status{0};
+  std::string response;  ///< LWS_PRE bytes of padding, then the body
   bool close_after{false};
   bool responded{false};
 };

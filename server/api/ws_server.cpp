@@ -242,6 +242,14 @@ void WsServer::Impl::on_wake() {
   const double runtime_period_s = frame->loop_period_ms * 1e-3;
   bool any_due = false;
   for (WsSession* s : sessions) {
+    if (access != nullptr && access->auth_required() && !s->closing &&
+        now - s->connected_at > kAuthDeadline && !access->authenticated(s->info)) {
+      spdlog::info("session {} ({}): not authenticated within {} s, closing", s->info.id,
+                   s->info.peer, kAuthDeadline.count());
+      s->closing = true;
+      lws_set_timeout(s->wsi, PENDING_TIMEOUT_CLOSE_SEND, LWS_TO_KILL_ASYNC);
+      continue;
+    }
     if (!s->ping_wanted && now - s->last_ping_sent >= kKeepAlivePingPeriod) {
       s->ping_wanted = true;
       lws_callback_on_writable(s->wsi);

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "server/api/access_gate.hpp"
+#include "server/api/request_headers.hpp"
 #include "server/api/ws_internal.hpp"
 #include "server/protocol/protocol.hpp"
 #include "server/runtime/runtime.hpp"
@@ -153,13 +154,24 @@ int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
         return 1;
       }
       if (im->access != nullptr) {
-        char origin[256] = {};
-        const int n = lws_hdr_copy(wsi, origin, sizeof origin, WSI_TOKEN_ORIGIN);
-        const auto header = n > 0 ? std::optional<std::string_view>(origin) : std::nullopt;
-        const auto admission = im->access->admit_origin(header);
+        // An Origin (or Host) that cannot be read is refused, never taken as absent.
+        const auto admission = im->access->admit_headers(
+            read_header(wsi, WSI_TOKEN_ORIGIN), read_header(wsi, WSI_TOKEN_HOST), "WebSocket");
         if (!admission.allowed) {
           spdlog::warn("refused WebSocket from {}: {}", peer_of(wsi), admission.message);
           return 1;
+        }
+        if (im->access->auth_required()) {
+          const std::string peer = peer_of(wsi);
+          const auto strangers =
+              std::count_if(im->sessions.begin(), im->sessions.end(), [&](const WsSession* other) {
+                return other->info.peer == peer && !im->access->authenticated(other->info);
+              });
+          if (static_cast<std::size_t>(strangers) >= kMaxUnauthenticatedPerPeer) {
+            spdlog::warn("refused WebSocket from {}: {} unauthenticated sessions already open",
+                         peer, strangers);
+            return 1;
+          }
         }
       }
       return 0;
@@ -229,6 +241,14 @@ int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
       }
       s->rx.clear();
       s->rx_too_large = false;
+      if (s->info.close_requested) {
+        // The access gate gave up on it (refused over and over): hang up.
+        static constexpr char kWhy[] = "too many refused messages";
+        lws_close_reason(wsi, LWS_CLOSE_STATUS_POLICY_VIOLATION,
+                         reinterpret_cast<unsigned char*>(const_cast<char*>(kWhy)),
+                         sizeof kWhy - 1);
+        return -1;
+      }
       return 0;
     }
 

@@ -11,6 +11,7 @@ struct SessionInfo {
   std::string peer;              ///< peer address
   std::string role{"operator"};  ///< viewer | operator | tuner (security module decides)
   std::string transport;         ///< "ws" or "http"
+  bool close_requested{false};   ///< the access gate wants this session closed (abuse)
 };
 
 }  // namespace safenav::server

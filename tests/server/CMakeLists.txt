@@ -68,7 +68,7 @@ function(safenav_python_suite suite)
 endfunction()
 
 if(TARGET safenav)
-  foreach(suite api_ws api_http api_access)
+  foreach(suite api_ws api_http api_access api_security)
     safenav_python_suite(${suite})
   endforeach()
 endif()

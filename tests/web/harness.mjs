@@ -68,8 +68,9 @@ export async function startServer({ port = 0, args = [] } = {}) {
   };
 }
 
-/** Launches headless Chromium (playwright gives it a fresh temporary profile). */
-export async function launchBrowser() {
+/** Launches headless Chromium (playwright gives it a fresh temporary profile); extraArgs are
+ *  added to its command line (e.g. --host-resolver-rules for the Origin tests). */
+export async function launchBrowser(extraArgs = []) {
   const pw = join(config.webRoot, 'node_modules/playwright-core/index.mjs');
   if (!existsSync(pw)) throw new Error(`${pw} missing: run scripts/setup (npm ci in web/)`);
   const { chromium } = await import(pathToFileURL(pw).href);
@@ -77,7 +78,7 @@ export async function launchBrowser() {
     executablePath: config.chromium,
     headless: true,
     args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync'],
+      '--disable-component-update', '--disable-sync', ...extraArgs],
   });
 }
 
