@@ -338,6 +338,7 @@ void RunLog::open_next_file(std::string_view reason) {
     return;
   }
   file_index_ = index;
+  if (reason == "start") run_first_index_ = index;
   file_bytes_ = 0;
   {
     std::lock_guard lock(mutex_);
@@ -364,23 +365,29 @@ void RunLog::apply_retention() {
     std::lock_guard lock(mutex_);
     current = stats_.current_file;
   }
-  // Split the files into runs: a run starts with a file whose log_start says "start".
+  // The run in progress: every file from this run's first index on (known by index, not by
+  // its first file, which retention may have deleted). Earlier files are split into runs: a
+  // run starts with a file whose log_start says "start".
   std::vector<std::vector<std::filesystem::path>> runs;
+  std::vector<std::filesystem::path> now_running;
   for (const auto& file : files) {
+    const auto index = file_index(file.filename().string(), config_.base_name);
+    if (index && *index >= run_first_index_) {
+      now_running.push_back(file);
+      continue;
+    }
     if (runs.empty() || starts_a_run(file)) runs.emplace_back();
     runs.back().push_back(file);
   }
-  if (runs.empty()) return;
   // Candidates, in deletion order: runs older than the kept ones (oldest file first), then
   // the older files of the run in progress (never the file being written). The last
   // keep_runs earlier runs are not candidates at all.
   std::vector<std::filesystem::path> candidates;
   const std::size_t kept_from =
-      runs.size() - 1 > config_.keep_runs ? runs.size() - 1 - config_.keep_runs : 0;
+      runs.size() > config_.keep_runs ? runs.size() - config_.keep_runs : 0;
   for (std::size_t r = 0; r < kept_from; ++r) {
     candidates.insert(candidates.end(), runs[r].begin(), runs[r].end());
   }
-  const auto& now_running = runs.back();
   for (const auto& file : now_running) {
     if (file != current) candidates.push_back(file);
   }

@@ -130,6 +130,7 @@ class RunLog {
   // Owned by the writer thread (and the constructor/destructor before/after it runs).
   int fd_{-1};
   std::uint64_t file_index_{0};
+  std::uint64_t run_first_index_{0};  // index of this run's first file (retention)
   std::size_t file_bytes_{0};
   std::string pending_;  // bytes of the current batch not yet written
   std::chrono::steady_clock::time_point last_sync_{};

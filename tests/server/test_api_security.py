@@ -249,13 +249,21 @@ class Floods(ServerTestCase):
         except Exception:
             closed = True
         if not closed:
+            # Drain the replies until the server hangs up (pings keep recv() from timing out:
+            # bound the wait by a deadline instead).
+            ws.settimeout(5)
+            deadline = time.monotonic() + 20
             try:
-                ws.settimeout(10)
-                while ws.recv():
-                    pass
+                while time.monotonic() < deadline:
+                    opcode, _ = ws.recv_data(control_frame=True)
+                    if opcode == websocket.ABNF.OPCODE_CLOSE:
+                        closed = True
+                        break
+            except websocket.WebSocketTimeoutException:
+                pass  # silent but open
             except Exception:
-                pass
-            closed = not ws.connected
+                closed = True  # the connection went away
+            closed = closed or not ws.connected
         self.assertTrue(closed, "a session refused 1200 times in a row stayed open")
         time.sleep(2.5)  # the aggregate records are written once a second
         records = log_records(self.log_dir, "audit")
