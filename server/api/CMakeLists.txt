@@ -9,6 +9,9 @@ add_library(safenav_api STATIC
   foxglove_session.cpp
   recording_tap.cpp
   replay_server.cpp
+  refusal_ledger.cpp
+  request_headers.cpp
+  static_files.cpp
 )
 target_link_libraries(safenav_api
   PUBLIC safenav_runtime safenav_recording safenav_security safenav_logging
