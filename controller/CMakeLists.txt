@@ -7,6 +7,7 @@ add_library(safenav_controller STATIC
   polar_state.cpp
   clf.cpp
   cbf.cpp
+  delay_prediction.cpp
   obstacles.cpp
   obstacle_tracker.cpp
   qp_problem.cpp

@@ -34,29 +34,53 @@ ValueRateB reciprocal_barrier(const Barrier& b) {
   return {inv_h, combine(-inv_h * inv_h, b.rate, 0.0, b.rate)};
 }
 
-double braking_speed_bound(const Barrier& b, double v0, double u_upper, const BrakingModel& m) {
-  const double a = m.deceleration;
+double plan_heading_change(const BrakingModel& m) {
   const double T = m.period;
-  const double u_max = std::max(u_upper, 0.0);
-  // Heading change possible before the stop: rate- and acceleration-limited.
-  const double horizon = T + u_max / a;
-  const double turn =
-      std::min(m.max_yaw_rate * horizon,
-               std::abs(m.yaw_rate) * horizon + 0.5 * m.max_yaw_acceleration * horizon * horizon);
-  // Worst approach cosine -n.e(psi') over the reachable headings psi' = +-turn.
-  const double off_axis = std::max(0.0, std::abs(b.bearing) - turn);
-  const double c = off_axis >= 0.5 * std::numbers::pi ? 0.0 : std::cos(off_axis);
-  const double w = std::max(b.closing_speed, 0.0);
-  // Path: at most T (v0 + u)/2 + a T^2/8 during the period (exact when the ramp fills the
-  // period; an acceleration that ends early adds at most a T^2/8), then u^2/(2a) braking. The
-  // obstacle closes in at w over T + u/a. Safe iff A u^2 + B u + C <= 0 with:
-  const double A = c / (2.0 * a);
-  const double B = 0.5 * c * T + w / a;
-  const double C = c * (0.5 * T * std::max(v0, 0.0) + 0.125 * a * T * T) + w * T - (b.h - m.margin);
-  if (C > 0.0) return -1.0;
+  const double alpha = m.max_yaw_acceleration;
+  const double w0 = std::min(std::abs(m.yaw_rate), m.max_yaw_rate);
+  const double during_period =
+      m.yaw_rate_held ? w0 * T : std::min(m.max_yaw_rate * T, w0 * T + 0.5 * alpha * T * T);
+  const double w1 = m.yaw_rate_held ? w0 : std::min(m.max_yaw_rate, w0 + alpha * T);
+  // Braking the yaw rate from w1 at alpha turns w1^2/(2 alpha); a lagged response turns at
+  // most w1 * tau more (the integral of the lag's tracking error).
+  return during_period + w1 * w1 / (2.0 * alpha) + w1 * m.velocity_lag;
+}
+
+namespace {
+
+/// Largest root of A u^2 + B u + C = 0 (A, B >= 0, C <= 0), stable as A -> 0.
+double largest_root(double A, double B, double C) {
   if (A <= 0.0 && B <= 0.0) return std::numeric_limits<double>::infinity();
   const double denominator = B + std::sqrt(B * B - 4.0 * A * C);
   return denominator > 0.0 ? -2.0 * C / denominator : 0.0;
+}
+
+}  // namespace
+
+double braking_speed_bound(const Barrier& b, double v0, double /*u_upper*/,
+                           const BrakingModel& m) {
+  const double a = m.deceleration;
+  const double T = m.period;
+  const double tau = m.velocity_lag;
+  // Worst approach cosine -n.e(psi') over the headings the plan can reach.
+  const double off_axis = std::max(0.0, std::abs(b.bearing) - plan_heading_change(m));
+  const double c = off_axis >= 0.5 * std::numbers::pi ? 0.0 : std::cos(off_axis);
+  const double w = std::max(b.closing_speed, 0.0);
+  const double s0 = std::max(v0, 0.0);
+  // Allowed loss of clearance: down to the margin, or none at all once inside it.
+  const double slack = b.h - std::min(b.h, m.margin);
+  // Path of the plan (reachable box: |u - s0| <= a T):
+  //   u >= s0: at most T u (the ramp ends early at u) + u^2/(2a) braking + tau u (lag),
+  //   u <= s0: T (s0 + u)/2 (the ramp down is at least that fast) + u^2/(2a) + tau s0.
+  // The obstacle closes in at w over the stop time T + tau + u/a. Safe iff A u^2 + B u + C <= 0.
+  const double A = c / (2.0 * a);
+  const double C_up = w * (T + tau) - slack;
+  if (C_up > 0.0) return -1.0;
+  const double up = largest_root(A, c * (T + tau) + w / a, C_up);
+  if (up >= s0) return up;
+  const double C_down = c * (0.5 * T + tau) * s0 + w * (T + tau) - slack;
+  if (C_down > 0.0) return -1.0;
+  return largest_root(A, 0.5 * c * T + w / a, C_down);
 }
 
 }  // namespace safenav::controller

@@ -49,15 +49,25 @@ struct BrakingModel {
   double max_yaw_rate{1.0};          ///< [rad/s]
   double max_yaw_acceleration{2.0};  ///< [rad/s^2]
   double margin{0.0};                ///< [m] kept on top of h >= 0
+  double velocity_lag{0.0};          ///< [s] first-order lag of the base's velocity response
+  /// true: the yaw-rate command of this period is no larger in magnitude than yaw_rate (the
+  /// plan turns no faster than now); false: any command within the acceleration limit.
+  bool yaw_rate_held{false};
 };
 
-/// The largest forward speed command u [m/s] such that: the base ramps from its speed v0 to u
-/// over one period, then brakes at `deceleration` to a stop, and over all of that the clearance
-/// stays at least `margin` — for any heading the robot can reach meanwhile and with the
-/// obstacle keeping its velocity. Uses the convexity of the distance, d(p + dp) >= d + n.dp,
-/// so the bound is exact in the worst heading, not a linearisation. Returns a negative value if
-/// even u = 0 is not safe, +infinity if the obstacle cannot be approached. `u_upper` [m/s] is
-/// the largest command considered (it sets the horizon over which headings can turn).
+/// The largest forward speed command u [m/s] such that: the base (speed v0 when u takes
+/// effect) ramps to u over one period, then the fallback command v = 0 (and the yaw rate
+/// braked toward 0) stops it, and over all of that the clearance stays at least
+/// min(h, margin) — for any heading the robot can reach meanwhile and with the obstacle
+/// keeping its velocity. Inside the margin (h < margin) the level is h itself: the robot may
+/// move but never closer. Uses the convexity of the distance, d(p + dp) >= d + n.dp, so the
+/// bound holds in the worst heading, not only to first order. Returns a negative value if even
+/// u = 0 is not safe, +infinity if the obstacle cannot be approached. `u_upper` is unused since
+/// the heading cone no longer depends on the command (kept for source compatibility).
 double braking_speed_bound(const Barrier& b, double v0, double u_upper, const BrakingModel& m);
+
+/// Largest heading change [rad] the plan of braking_speed_bound can make: the yaw rate moves
+/// toward any command for one period, then is braked to 0 (with the lag's overshoot).
+double plan_heading_change(const BrakingModel& m);
 
 }  // namespace safenav::controller

@@ -3,15 +3,19 @@
 // (style.md habit 1). Pure computation: no I/O, no heap allocation in step().
 
 #include <cstdint>
+#include <span>
 
 #include "controller/controller_params.hpp"
+#include "controller/delay_prediction.hpp"
 #include "controller/obstacles.hpp"
 #include "controller/qp_problem.hpp"
 #include "controller/qp_solver.hpp"
 
 namespace safenav::controller {
 
-/// Outcome of one step. Anything but Ok/GoalReached means the command is the brake command.
+/// Outcome of one step. Anything but Ok/GoalReached/Stuck means the command is the fallback:
+/// v = 0 (the base brakes at its own limit) and omega = 0, except Infeasible, which may turn
+/// (in place, or away while braking when that keeps more clearance).
 enum class ControlStatus : std::uint8_t {
   Ok,            ///< command from the QP (or the final in-place turn)
   GoalReached,   ///< final goal within both tolerances; braking to a stop
@@ -19,6 +23,10 @@ enum class ControlStatus : std::uint8_t {
   Infeasible,    ///< no admissible command keeps every barrier (e.g. an obstacle appeared
                  ///< inside the braking distance); braking, the best the base can do
   SolverFailed,  ///< the QP solver gave up; braking
+  DelayExceeded,  ///< measured command delay above max_actuation_delay: refusing to move
+  ScanTooOld,     ///< obstacle data older than max_scan_age: refusing to move
+  Stuck,          ///< at rest, away from the goal, for equilibrium_timeout: the command (safe)
+                  ///< applies the deadlock rule (docs/controller.md §5)
 };
 const char* to_string(ControlStatus status);
 
@@ -34,7 +42,15 @@ struct ControlInput {
   Twist2 velocity;        ///< measured body velocity (or the last command if unmeasured)
   Pose2 goal;             ///< target pose, same frame as `pose`
   bool final_goal{true};  ///< false: intermediate waypoint, pass it without stopping
-  ObstacleSet obstacles;  ///< in base_link
+  ObstacleSet obstacles;  ///< in base_link at the scan's time stamp (see scan_age)
+  /// [s] measured delay from returning a command to the base applying it; negative: use
+  /// ControllerParams::actuation_delay.
+  double command_delay{-1.0};
+  /// [s] age of `obstacles`: time of `pose` minus the scan's time stamp (>= 0).
+  double scan_age{0.0};
+  /// Commands sent in the last periods, oldest first (back() = one period ago). Empty: the
+  /// controller's own outputs since reset(), which is right when each is sent unchanged.
+  std::span<const Twist2> sent_commands{};
 };
 
 struct ControlOutput {
@@ -47,8 +63,13 @@ struct ControlOutput {
   double r{0.0};                               ///< [m] distance to the goal
   double V1{0.0};                              ///< go-to-target CLF
   double V2{0.0};                              ///< steering CLF of the active mode
-  double min_clearance{0.0};          ///< [m] min over obstacles of h + z_safe; +inf if none
+  /// [m] min over the obstacle discs as given (radius = point_radius for scan points) of
+  /// d - R - radius, at the current pose; +inf if none
+  double min_clearance{0.0};
   double speed_bound{0.0};            ///< [m/s] braking-distance bound on the speed command
+  double delay{0.0};                  ///< [s] command delay the step predicted over
+  Twist2 predicted_velocity{};        ///< at the instant the command takes effect
+  bool recovering{false};             ///< outside the safe set: backing out slowly
   double lambda1{0.0}, lambda2{0.0};  ///< CLF slacks
   double alpha1{0.0}, alpha2{0.0};    ///< chosen CLF decay rates (negative)
   int active_rows{0};  ///< barrier rows active at the optimum (incl. the braking bound)
@@ -91,6 +112,10 @@ class Controller {
   bool arrived_{false};
   bool have_goal_{false};
   Pose2 goal_{};
+  CommandHistory history_;
+  double at_rest_time_{0.0};  ///< [s] how long the robot has sat still away from the goal
+  double at_rest_r_{0.0};     ///< [m] distance to the goal when it sat down
+  int deadlock_side_{1};      ///< tangent side of the next deadlock escape (alternates)
 };
 
 }  // namespace safenav::controller

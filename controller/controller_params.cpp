@@ -27,6 +27,8 @@ const ParamField kFields[] = {
     real("safety_margin", &P::safety_margin, 0.0, 0.5, "m",
          "extra clearance for odometry and latency error"),
     real("point_radius", &P::point_radius, 0.0, 0.5, "m", "radius given to each laser point"),
+    real("z_safe_person", &P::z_safe_person, 0.0, 3.0, "m",
+         "clearance kept to people (confirmed tracker tracks); never less than z_safe"),
     real("k1", &P::k1, 0.01, 20.0, "", "virtual steering gain, delta* = atan(-k1 theta) (eq. 6)"),
     real("k2", &P::k2, 0.0, 50.0, "", "steering convergence z1' = -k2 (v/r) z1 (eq. 11)"),
     real("k3", &P::k3, 0.01, 10.0, "1/s", "slow-down zone speed v <= k3 r"),
@@ -41,6 +43,9 @@ const ParamField kFields[] = {
     real("cbf_alpha", &P::cbf_alpha, 0.01, 100.0, "1/s", "zeroing barrier h' >= -alpha_h h"),
     real("cbf_gamma", &P::cbf_gamma, 0.01, 1000.0, "1/(m^2 s)",
          "reciprocal barrier B' <= gamma / B, i.e. h' >= -gamma h^3"),
+    integer("cbf_reciprocal", &P::cbf_reciprocal, 0, 1, "",
+            "1: add the paper's reciprocal rows (their gamma h^3 cap crawls in corridors); "
+            "0: zeroing rows only"),
     real("max_speed", &P::max_speed, 0.01, 3.5, "m/s", "forward speed limit"),
     real("max_reverse_speed", &P::max_reverse_speed, 0.0, 0.5, "m/s",
          "reverse speed limit; 0 keeps the robot out of the laser's blind spot"),
@@ -50,6 +55,20 @@ const ParamField kFields[] = {
     real("max_angular_acceleration", &P::max_angular_acceleration, 0.05, 20.0, "rad/s^2",
          "yaw acceleration limit of the base"),
     real("control_period", &P::control_period, 0.001, 0.5, "s", "control step period"),
+    real("actuation_delay", &P::actuation_delay, 0.0, 0.5, "s",
+         "command-to-base delay assumed when the input carries no measured one"),
+    real("max_actuation_delay", &P::max_actuation_delay, 0.0, 0.5, "s",
+         "delay bound D of the guarantee: a larger (measured) delay stops the robot"),
+    real("max_scan_age", &P::max_scan_age, 0.0, 0.5, "s",
+         "obstacles from an older scan stop the robot"),
+    real("velocity_lag", &P::velocity_lag, 0.0, 0.5, "s",
+         "bound on the first-order lag of the base's velocity response"),
+    real("speed_measurement_error", &P::speed_measurement_error, 0.0, 0.5, "",
+         "bound on the relative error of the measured speed"),
+    real("recovery_speed", &P::recovery_speed, 0.01, 1.0, "m/s",
+         "speed cap while backing out of a violated clearance (e.g. z_safe raised)"),
+    real("equilibrium_timeout", &P::equilibrium_timeout, 0.1, 60.0, "s",
+         "at rest this long away from the goal: status Stuck and the deadlock rule"),
     real("goal_position_tolerance", &P::goal_position_tolerance, 0.005, 1.0, "m", "arrival radius"),
     real("goal_heading_tolerance", &P::goal_heading_tolerance, 0.005, kPi, "rad",
          "arrival heading error"),
@@ -148,6 +167,11 @@ std::vector<std::string> validation_errors(const ControllerParams& p) {
     errors.push_back("avoid_exit_clearance = " + format_number(p.avoid_exit_clearance) +
                      " m is invalid: must be > avoid_enter_clearance = " +
                      format_number(p.avoid_enter_clearance) + " m (hysteresis)");
+  }
+  if (p.actuation_delay > p.max_actuation_delay) {
+    errors.push_back("actuation_delay = " + format_number(p.actuation_delay) +
+                     " s is invalid: must be <= max_actuation_delay = " +
+                     format_number(p.max_actuation_delay) + " s");
   }
   if (p.clf_alpha_min > p.clf_alpha_max) {
     errors.push_back(

@@ -24,6 +24,7 @@ struct ControllerParams {
   double robot_radius{0.40};   ///< [m] radius of the disc enclosing the footprint
   double safety_margin{0.02};  ///< [m] extra clearance for odometry/latency error
   double point_radius{0.02};   ///< [m] radius given to each laser obstacle point
+  double z_safe_person{0.50};  ///< [m] clearance kept to people (confirmed tracks)
   // Control law gains (paper eqs. 6-11).
   double k1{1.0};                     ///< [-] virtual-steering gain, delta* = atan(-k1 theta)
   double k2{3.0};                     ///< [-] steering convergence, z1' = -k2 (v/r) z1 (eq. 11)
@@ -36,6 +37,7 @@ struct ControllerParams {
   double clf_row_scale{10.0};         ///< [-] CLF rows scaled by this (= slack weight squared)
   double cbf_alpha{2.0};              ///< [1/s] zeroing barrier h' >= -alpha_h h
   double cbf_gamma{20.0};             ///< [1/(m^2 s)] reciprocal barrier h' >= -gamma h^3
+  int cbf_reciprocal{0};  ///< [-] 1: add the paper's reciprocal rows (they crawl in corridors)
   // Base limits (the command is rate-limited by them).
   double max_speed{0.8};                 ///< [m/s] forward speed limit
   double max_reverse_speed{0.0};         ///< [m/s] 0: never back into the laser's blind spot
@@ -43,6 +45,14 @@ struct ControllerParams {
   double max_linear_acceleration{0.5};   ///< [m/s^2] also the braking deceleration
   double max_angular_acceleration{2.0};  ///< [rad/s^2]
   double control_period{0.025};          ///< [s] one control step (Hokuyo at 40 Hz)
+  // The loop as it runs (docs/controller.md §3.3): the bounds the guarantee is stated for.
+  double actuation_delay{0.0};          ///< [s] command -> base delay when none is measured
+  double max_actuation_delay{0.10};     ///< [s] bound D: a larger measured delay stops the robot
+  double max_scan_age{0.075};           ///< [s] older obstacle data stops the robot
+  double velocity_lag{0.05};            ///< [s] bound on the base's first-order velocity lag
+  double speed_measurement_error{0.1};  ///< [-] bound on |measured - true| / true speed
+  double recovery_speed{0.10};          ///< [m/s] speed cap while outside the safe set
+  double equilibrium_timeout{1.5};  ///< [s] at rest this long, not at the goal: Stuck
   // Goal handling.
   double goal_position_tolerance{0.05};  ///< [m] arrival radius
   double goal_heading_tolerance{0.05};   ///< [rad] arrival heading error

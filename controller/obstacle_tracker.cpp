@@ -353,6 +353,7 @@ void ObstacleTracker::correct_and_manage() {
     f.pxv = (1.0 - kx) * f.pxv;
     f.pvv = pvv;
     if (std::popcount(f.hits) >= settings_.confirm_hits) t.confirmed = true;
+    if (t.confirmed && std::hypot(t.vx, t.vy) >= settings_.min_speed) t.moved = true;
   }
 
   // Deletion (order kept; cluster links renumbered).
@@ -422,11 +423,14 @@ void ObstacleTracker::annotate(ObstacleSet& rows, std::span<const int> row_beams
     Obstacle& o = rows.items[static_cast<std::size_t>(i)];
     o.vx = 0.0;
     o.vy = 0.0;
+    o.person = false;
     if (static_cast<std::size_t>(i) >= row_beams.size()) continue;
     const int beam = row_beams[static_cast<std::size_t>(i)];
     for (const Cluster& c : clusters()) {
       if (beam < c.first_beam || beam > c.last_beam || c.track < 0) continue;
-      const RowVelocity v = row_velocity(o.x, o.y, tracks_[static_cast<std::size_t>(c.track)]);
+      const Track& track = tracks_[static_cast<std::size_t>(c.track)];
+      const RowVelocity v = row_velocity(o.x, o.y, track);
+      o.person = track.confirmed && track.moved;
       o.vx = v.vx;
       o.vy = v.vy;
       break;

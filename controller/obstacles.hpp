@@ -19,6 +19,7 @@ struct Obstacle {
   double radius{0.0};  ///< [m]
   double vx{0.0};      ///< [m/s] velocity in base_link axes (0 for laser points)
   double vy{0.0};      ///< [m/s]
+  bool person{false};  ///< on a confirmed track of the tracker: kept at z_safe_person
 };
 
 /// Fixed-capacity obstacle list (no heap allocation).

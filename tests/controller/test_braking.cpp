@@ -22,9 +22,10 @@ namespace {
 
 constexpr double kT = 0.025;
 
-/// Smallest clearance h over the plan: u for one period, then brake; the yaw-rate command is
-/// +-max toward the obstacle (the worst case the bound assumes). A moving obstacle keeps its
-/// velocity for the plan's stopping time T + u/a (the bound's assumption), then stands.
+/// Smallest clearance h over the plan: u for one period with the yaw-rate command at +-max
+/// (the worst turn), then the fallback v = 0, omega = 0 (the base brakes both at its limits).
+/// A moving obstacle keeps its velocity for the plan's stopping time T + u/a (the bound's
+/// assumption), then stands.
 double worst_clearance(const UnicycleLimits& lim, Twist2 v0, double u, const Obstacle& world,
                        double R, int turn_sign) {
   constexpr int kSub = 25;  // 1 ms checks
@@ -32,19 +33,19 @@ double worst_clearance(const UnicycleLimits& lim, Twist2 v0, double u, const Obs
   Obstacle o = world;
   const double horizon = kT + u / lim.max_linear_acceleration;
   double worst = std::hypot(o.x, o.y) - R - o.radius;
-  double cmd = u;
+  Twist2 cmd{u, turn_sign * lim.max_yaw_rate};
   double t = 0.0;
   for (int k = 0; k < 2000; ++k) {
     for (int j = 0; j < kSub; ++j) {
-      m.step({cmd, turn_sign * lim.max_yaw_rate}, kT / kSub);
+      m.step(cmd, kT / kSub);
       const double moving = std::clamp(horizon - t, 0.0, kT / kSub);
       o.x += o.vx * moving;
       o.y += o.vy * moving;
       t += kT / kSub;
       worst = std::min(worst, std::hypot(o.x - m.pose().x, o.y - m.pose().y) - R - o.radius);
     }
-    cmd = std::max(0.0, m.velocity().v - lim.max_linear_acceleration * kT);
-    if (m.velocity().v == 0.0 && cmd == 0.0) break;
+    cmd = {0.0, 0.0};
+    if (m.velocity().v == 0.0) break;
   }
   return worst;
 }
@@ -52,14 +53,39 @@ double worst_clearance(const UnicycleLimits& lim, Twist2 v0, double u, const Obs
 }  // namespace
 
 TEST(BrakingBound, HeadOnBoundIsExact) {
-  // Obstacle dead ahead, no turning: the plan's path is T (v0 + u)/2 (+ a T^2/8) + u^2 / (2a).
-  const double a = 0.5, v0 = 0.6, h = 0.8;
-  Barrier b = barrier({h + 0.4, 0.0, 0.0}, 0.4, 0.0);
+  // Obstacle dead ahead, no turning. Speeding up (u >= v0) the plan's path is at most
+  // T u + u^2/(2a); slowing down (u < v0), T (v0 + u)/2 + u^2/(2a).
+  const double a = 0.5;
   const BrakingModel m{kT, a, 0.0, 0.0, 1.0, 0.0};
-  const double u = braking_speed_bound(b, v0, 1.0, m);
-  const double slack = a * kT * kT / 8;  // worst case of an acceleration ending early
-  EXPECT_NEAR(kT * (v0 + u) / 2 + slack + u * u / (2 * a), h, 1e-12);
-  EXPECT_NEAR(u, a * (-kT / 2 + std::sqrt(kT * kT / 4 + 2 * (h - kT * v0 / 2 - slack) / a)), 1e-12);
+  {
+    const double v0 = 0.3, h = 0.8;
+    const double u = braking_speed_bound(barrier({h + 0.4, 0.0, 0.0}, 0.4, 0.0), v0, 1.0, m);
+    ASSERT_GE(u, v0);
+    EXPECT_NEAR(kT * u + u * u / (2 * a), h, 1e-12);
+  }
+  {
+    const double v0 = 0.8, h = 0.3;
+    const double u = braking_speed_bound(barrier({h + 0.4, 0.0, 0.0}, 0.4, 0.0), v0, 1.0, m);
+    ASSERT_LT(u, v0);
+    EXPECT_NEAR(kT * (v0 + u) / 2 + u * u / (2 * a), h, 1e-12);
+  }
+}
+
+TEST(BrakingBound, AbeamOrBehindNeverBlocksAndInsideTheMarginOnlyForbidsGettingCloser) {
+  // The old bound returned -1 for every obstacle with h < margin, at any bearing (c = 0 case).
+  const BrakingModel m{kT, 0.5, 0.0, 1.0, 2.0, 0.02};
+  for (double h : {-0.2, 0.0, 0.01}) {
+    // Just behind abeam: beyond the heading cone of a robot at rest (alpha T^2 = 1.25 mrad).
+    const double bearing = 0.5 * std::numbers::pi + 0.01;
+    const Barrier abeam =
+        barrier({(h + 0.4) * std::cos(bearing), (h + 0.4) * std::sin(bearing), 0.0}, 0.4, 0.0);
+    const Barrier behind = barrier({-(h + 0.4), 0.0, 0.0}, 0.4, 0.0);
+    const Barrier ahead = barrier({h + 0.4, 0.0, 0.0}, 0.4, 0.0);
+    EXPECT_TRUE(std::isinf(braking_speed_bound(abeam, 0.0, 0.0125, m))) << h;
+    EXPECT_TRUE(std::isinf(braking_speed_bound(behind, 0.5, 0.5125, m))) << h;
+    EXPECT_EQ(braking_speed_bound(ahead, 0.0, 0.0125, m), 0.0) << "at rest: stay " << h;
+    EXPECT_LT(braking_speed_bound(ahead, 0.3, 0.3125, m), 0.0) << "moving toward it " << h;
+  }
 }
 
 TEST(BrakingBound, NeverUnsafeInClosedLoopWithWorstTurning) {

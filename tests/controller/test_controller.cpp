@@ -38,9 +38,9 @@ TEST(Controller, NonFiniteInputBrakesWithInvalidInput) {
   in.pose.x = std::nan("");
   ControlOutput out = c.step(in);
   EXPECT_EQ(out.status, ControlStatus::InvalidInput);
-  // Maximal deceleration toward zero, as the rate limit allows.
-  EXPECT_NEAR(out.command.v, 0.5 - p.max_linear_acceleration * p.control_period, 1e-12);
-  EXPECT_NEAR(out.command.omega, 0.4 - p.max_angular_acceleration * p.control_period, 1e-12);
+  // The zero command: the base brakes at its own limit, soonest under an actuation delay.
+  EXPECT_EQ(out.command.v, 0.0);
+  EXPECT_EQ(out.command.omega, 0.0);
   in.pose.x = 0.0;
   in.obstacles.push({1.0, std::numeric_limits<double>::infinity(), 0.1});
   EXPECT_EQ(c.step(in).status, ControlStatus::InvalidInput);
@@ -87,29 +87,45 @@ TEST(Controller, RandomInputsGiveCommandsInsideLimitsThatKeepEveryBarrierRow) {
     SCOPED_TRACE(::testing::Message() << "seed " << seed << " trial " << trial);
     ASSERT_NE(out.status, ControlStatus::SolverFailed);
     ASSERT_NE(out.status, ControlStatus::InvalidInput);
-    EXPECT_LE(std::abs(out.command.v - in.velocity.v), dv + 1e-9);
-    EXPECT_LE(std::abs(out.command.omega - in.velocity.omega), dw + 1e-9);
     EXPECT_GE(out.command.v, -p.max_reverse_speed - 1e-12);
     EXPECT_LE(out.command.v, p.max_speed + 1e-12);
-    if (out.status != ControlStatus::Ok) continue;
+    EXPECT_LE(std::abs(out.command.omega), p.max_yaw_rate + 1e-12);
+    if (out.status == ControlStatus::Infeasible) {
+      EXPECT_EQ(out.command.v, 0.0) << "the fallback sends v = 0";
+      continue;
+    }
+    ASSERT_EQ(out.status, ControlStatus::Ok);
+    EXPECT_LE(std::abs(out.command.v - in.velocity.v), dv + 1e-9);
+    EXPECT_LE(std::abs(out.command.omega - in.velocity.omega), dw + 1e-9);
     const double brake = std::max(0.0, in.velocity.v - dv);
     for (const Obstacle& o : in.obstacles.view()) {
       const Barrier b = barrier(o, p.robot_radius, p.z_safe);
-      // Either the barrier condition holds for the command, or the command is the hardest
-      // braking the base can do.
+      // Each row holds, relaxed at most to what the hardest braking the base can do gives.
       const double h_dot = b.rate.at(out.command);
-      const bool zeroing = h_dot >= -p.cbf_alpha * b.h - 1e-6;
-      const bool reciprocal = b.h <= 0 || h_dot >= -p.cbf_gamma * b.h * b.h * b.h - 1e-6;
-      EXPECT_TRUE((zeroing && reciprocal) || std::abs(out.command.v - brake) < 1e-6);
+      const double h_dot_brake = b.rate.at({brake, out.command.omega});
+      const bool zeroing = h_dot >= std::min(-p.cbf_alpha * b.h, h_dot_brake) - 1e-6;
+      const bool reciprocal =
+          p.cbf_reciprocal == 0 || b.h <= 0 ||
+          h_dot >= std::min(-p.cbf_gamma * b.h * b.h * b.h, h_dot_brake) - 1e-6;
+      EXPECT_TRUE(zeroing && reciprocal)
+          << "v " << out.command.v << " brake " << brake << " h " << b.h << " hdot " << h_dot;
       // The braking-distance bound holds for Ok commands, unless the command is the brake
       // (the final in-place turn brakes without a QP).
-      const BrakingModel m{p.control_period, p.max_linear_acceleration,  in.velocity.omega,
-                           p.max_yaw_rate,   p.max_angular_acceleration, p.safety_margin};
+      // (The bound takes the largest true speed the measurement error allows.)
+      const BrakingModel m{p.control_period,     p.max_linear_acceleration,
+                           in.velocity.omega,    p.max_yaw_rate,
+                           p.max_angular_acceleration, p.safety_margin,
+                           p.velocity_lag};
+      const double eps = p.speed_measurement_error / (1.0 - p.speed_measurement_error);
+      const double v0_high = in.velocity.v * (1.0 + eps);
       const double u_upper = std::min(in.velocity.v + dv, p.max_speed);
-      EXPECT_TRUE(out.command.v <= braking_speed_bound(b, in.velocity.v, u_upper, m) + 1e-9 ||
+      BrakingModel hold = m;
+      hold.yaw_rate_held = true;
+      const bool held = std::abs(out.command.omega) <= std::abs(in.velocity.omega) + 1e-12 &&
+                        out.command.v <= braking_speed_bound(b, v0_high, u_upper, hold) + 1e-9;
+      EXPECT_TRUE(out.command.v <= braking_speed_bound(b, v0_high, u_upper, m) + 1e-9 || held ||
                   (out.aligning && std::abs(out.command.v - brake) < 1e-12))
-          << "v " << out.command.v << " bound "
-          << braking_speed_bound(b, in.velocity.v, u_upper, m);
+          << "v " << out.command.v << " bound " << braking_speed_bound(b, v0_high, u_upper, m);
     }
   }
 }
@@ -207,7 +223,7 @@ TEST(Controller, ObstacleInsideBrakingDistanceIsInfeasibleAndBrakes) {
   in.obstacles.push({p.robot_radius + p.z_safe + 0.3, 0.0, 0.0});
   const ControlOutput out = c.step(in);
   EXPECT_EQ(out.status, ControlStatus::Infeasible);
-  EXPECT_NEAR(out.command.v, 0.8 - p.max_linear_acceleration * p.control_period, 1e-12);
+  EXPECT_EQ(out.command.v, 0.0);
 }
 
 TEST(Fig2, EightStartsReachTheGoalPoseAndKeepZSafe) {
