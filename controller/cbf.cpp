@@ -57,8 +57,7 @@ double largest_root(double A, double B, double C) {
 
 }  // namespace
 
-double braking_speed_bound(const Barrier& b, double v0, double /*u_upper*/,
-                           const BrakingModel& m) {
+double braking_speed_bound(const Barrier& b, double v0, double /*u_upper*/, const BrakingModel& m) {
   const double a = m.deceleration;
   const double T = m.period;
   const double tau = m.velocity_lag;

@@ -101,9 +101,9 @@ double fallback_clearance(const Barrier* barriers, const Obstacle* obstacles, st
   for (std::size_t i = 0; i < n; ++i) worst = std::min(worst, barriers[i].h);
   for (double t = 0.0; t < 3.0 && (vel.v > 1e-4 || t == 0.0); t += kStep) {
     const double v_next = std::max(0.0, vel.v - p.max_linear_acceleration * kStep);
-    const double w_next = vel.omega + std::clamp(omega_cmd - vel.omega,
-                                                 -p.max_angular_acceleration * kStep,
-                                                 p.max_angular_acceleration * kStep);
+    const double w_next =
+        vel.omega + std::clamp(omega_cmd - vel.omega, -p.max_angular_acceleration * kStep,
+                               p.max_angular_acceleration * kStep);
     const double vm = 0.5 * (vel.v + v_next);
     const double wm = 0.5 * (vel.omega + w_next);
     pose.x += vm * kStep * std::cos(pose.yaw + 0.5 * wm * kStep);
@@ -168,15 +168,17 @@ ControlOutput Controller::step(const ControlInput& in) {
     return finish(ControlStatus::InvalidInput, zero);
   }
   for (const Obstacle& o : in.obstacles.view()) {
-    out.min_clearance = std::min(out.min_clearance, std::hypot(o.x, o.y) - p.robot_radius - o.radius);
+    out.min_clearance =
+        std::min(out.min_clearance, std::hypot(o.x, o.y) - p.robot_radius - o.radius);
   }
   const double delay = in.command_delay >= 0.0 ? in.command_delay : p.actuation_delay;
   out.delay = delay;
-  if (delay > p.max_actuation_delay) {
+  // (1 us of slack: a delay of exactly the bound, summed from periods, must pass.)
+  if (delay > p.max_actuation_delay + 1e-6) {
     solver_.reset();
     return finish(ControlStatus::DelayExceeded, zero);
   }
-  if (in.scan_age < 0.0 || in.scan_age > p.max_scan_age) {
+  if (in.scan_age < 0.0 || in.scan_age > p.max_scan_age + 1e-6) {
     solver_.reset();
     return finish(ControlStatus::ScanTooOld, zero);
   }
@@ -184,10 +186,9 @@ ControlOutput Controller::step(const ControlInput& in) {
   // Move to the instant the new command takes effect: the commands in flight first.
   const double T = p.control_period;
   const UnicycleLimits limits = p.limits();
-  const Prediction pred =
-      in.sent_commands.empty()
-          ? predict_over_delay(in.velocity, history_, delay, T, limits)
-          : predict_over_delay(in.velocity, in.sent_commands, delay, T, limits);
+  const Prediction pred = in.sent_commands.empty()
+                              ? predict_over_delay(in.velocity, history_, delay, T, limits)
+                              : predict_over_delay(in.velocity, in.sent_commands, delay, T, limits);
   out.predicted_velocity = pred.velocity;
   const Pose2 pose = compose(in.pose, pred.pose);
   // Ego-motion since the scan: base_link at the stamp, from the measured twist (exact arc).
@@ -205,15 +206,14 @@ ControlOutput Controller::step(const ControlInput& in) {
   const double yaw_error = eps * yaw_rate * (age + delay) +
                            0.5 * p.max_angular_acceleration * age * age +
                            p.velocity_lag * p.max_angular_acceleration * delay;
-  const ObstacleSet compensated =
-      age > 0.0 || delay > 0.0 || position_error > 0.0
-          ? compensate_obstacles(in.obstacles, at_scan, pred.pose, age + delay, position_error,
-                                 yaw_error)
-          : in.obstacles;
+  const ObstacleSet compensated = age > 0.0 || delay > 0.0 || position_error > 0.0
+                                      ? compensate_obstacles(in.obstacles, at_scan, pred.pose,
+                                                             age + delay, position_error, yaw_error)
+                                      : in.obstacles;
 
   // Reachable command box: the base slews at most a T per period (notes §6).
-  const Interval v_box = reachable(pred.velocity.v, p.max_linear_acceleration * T,
-                                   -p.max_reverse_speed, p.max_speed);
+  const Interval v_box =
+      reachable(pred.velocity.v, p.max_linear_acceleration * T, -p.max_reverse_speed, p.max_speed);
   const Interval w_box = reachable(pred.velocity.omega, p.max_angular_acceleration * T,
                                    -p.max_yaw_rate, p.max_yaw_rate);
   const Twist2 brake{toward_zero(v_box), toward_zero(w_box)};
@@ -336,8 +336,7 @@ ControlOutput Controller::step(const ControlInput& in) {
   v_range.lo = std::max(v_range.lo, -reverse_bound);
   // No reachable speed keeps the braking distance (an obstacle appeared inside it): the robot
   // brakes, but the steering below still runs, so it can turn and the avoid mode can start.
-  const bool infeasible =
-      v_range.hi < v_box.lo || v_range.lo > v_box.hi || v_range.lo > v_range.hi;
+  const bool infeasible = v_range.hi < v_box.lo || v_range.lo > v_box.hi || v_range.lo > v_range.hi;
   if (infeasible) v_range = {v_box.lo, v_box.lo};
   if (in.final_goal && polar.r < p.slowdown_radius) {
     v_range.hi = std::max(v_range.lo, std::min(v_range.hi, p.k3 * polar.r));
@@ -400,8 +399,7 @@ ControlOutput Controller::step(const ControlInput& in) {
       const Pose2 rel = compose(inverse(pose), avoided_);
       const Barrier b =
           barrier(Obstacle{rel.x, rel.y, avoided_radius_, 0.0, 0.0}, p.robot_radius, p.z_safe);
-      if (std::abs(wrap_angle(b.bearing + z1.value)) <= p.avoid_cone &&
-          b.h + p.z_safe < polar.r) {
+      if (std::abs(wrap_angle(b.bearing + z1.value)) <= p.avoid_cone && b.h + p.z_safe < polar.r) {
         remembered_h = b.h;
       }
     }
@@ -469,8 +467,7 @@ ControlOutput Controller::step(const ControlInput& in) {
   out.qp_iterations = sol.iterations;
   const bool solved = sol.status == QpStatus::Optimal;
   if (!solved) solver_.reset();
-  const double qp_omega =
-      solved ? std::clamp(sol.x[kOmega], w_range.lo, w_range.hi) : brake.omega;
+  const double qp_omega = solved ? std::clamp(sol.x[kOmega], w_range.lo, w_range.hi) : brake.omega;
 
   if (infeasible) {
     at_rest_time_ = 0.0;

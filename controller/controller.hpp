@@ -17,12 +17,12 @@ namespace safenav::controller {
 /// v = 0 (the base brakes at its own limit) and omega = 0, except Infeasible, which may turn
 /// (in place, or away while braking when that keeps more clearance).
 enum class ControlStatus : std::uint8_t {
-  Ok,            ///< command from the QP (or the final in-place turn)
-  GoalReached,   ///< final goal within both tolerances; braking to a stop
-  InvalidInput,  ///< a non-finite or out-of-range input; braking
-  Infeasible,    ///< no admissible command keeps every barrier (e.g. an obstacle appeared
-                 ///< inside the braking distance); braking, the best the base can do
-  SolverFailed,  ///< the QP solver gave up; braking
+  Ok,             ///< command from the QP (or the final in-place turn)
+  GoalReached,    ///< final goal within both tolerances; braking to a stop
+  InvalidInput,   ///< a non-finite or out-of-range input; braking
+  Infeasible,     ///< no admissible command keeps every barrier (e.g. an obstacle appeared
+                  ///< inside the braking distance); braking, the best the base can do
+  SolverFailed,   ///< the QP solver gave up; braking
   DelayExceeded,  ///< measured command delay above max_actuation_delay: refusing to move
   ScanTooOld,     ///< obstacle data older than max_scan_age: refusing to move
   Stuck,          ///< at rest, away from the goal, for equilibrium_timeout: the command (safe)

@@ -59,8 +59,8 @@ Prediction predict(const Twist2& velocity, int count, const Ago& ago, double del
     const Twist2 before = p.velocity;
     p.velocity.v = slew(p.velocity.v, cmd.v, limits.max_linear_acceleration * h);
     p.velocity.omega = slew(p.velocity.omega, cmd.omega, limits.max_angular_acceleration * h);
-    integrate_arc(p.pose, 0.5 * (before.v + p.velocity.v),
-                  0.5 * (before.omega + p.velocity.omega), h);
+    integrate_arc(p.pose, 0.5 * (before.v + p.velocity.v), 0.5 * (before.omega + p.velocity.omega),
+                  h);
   }
   p.pose.yaw = wrap_angle(p.pose.yaw);
   return p;
@@ -76,8 +76,8 @@ Prediction predict_over_delay(const Twist2& velocity, std::span<const Twist2> se
       limits);
 }
 
-Prediction predict_over_delay(const Twist2& velocity, const CommandHistory& history,
-                              double delay, double period, const UnicycleLimits& limits) {
+Prediction predict_over_delay(const Twist2& velocity, const CommandHistory& history, double delay,
+                              double period, const UnicycleLimits& limits) {
   return predict(
       velocity, history.size(), [&](int k) { return history.ago(k); }, delay, period, limits);
 }

@@ -44,8 +44,8 @@ Prediction predict_over_delay(const Twist2& velocity, std::span<const Twist2> se
                               double period, const UnicycleLimits& limits);
 
 /// Same, reading the commands from `history`.
-Prediction predict_over_delay(const Twist2& velocity, const CommandHistory& history,
-                              double delay, double period, const UnicycleLimits& limits);
+Prediction predict_over_delay(const Twist2& velocity, const CommandHistory& history, double delay,
+                              double period, const UnicycleLimits& limits);
 
 /// Brings obstacles seen in base_link at `scan_pose` (base_link at the scan's stamp, expressed
 /// in base_link now) into base_link at `predicted` (also expressed in base_link now), moving

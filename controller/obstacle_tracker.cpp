@@ -353,7 +353,6 @@ void ObstacleTracker::correct_and_manage() {
     f.pxv = (1.0 - kx) * f.pxv;
     f.pvv = pvv;
     if (std::popcount(f.hits) >= settings_.confirm_hits) t.confirmed = true;
-    if (t.confirmed && std::hypot(t.vx, t.vy) >= settings_.min_speed) t.moved = true;
   }
 
   // Deletion (order kept; cluster links renumbered).
@@ -430,7 +429,9 @@ void ObstacleTracker::annotate(ObstacleSet& rows, std::span<const int> row_beams
       if (beam < c.first_beam || beam > c.last_beam || c.track < 0) continue;
       const Track& track = tracks_[static_cast<std::size_t>(c.track)];
       const RowVelocity v = row_velocity(o.x, o.y, track);
-      o.person = track.confirmed && track.moved;
+      // A person: a confirmed track moving now (a post with a spurious velocity once must not
+      // keep the larger clearance for good).
+      o.person = track.confirmed && std::hypot(track.vx, track.vy) >= settings_.min_speed;
       o.vx = v.vx;
       o.vy = v.vy;
       break;

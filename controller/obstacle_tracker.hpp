@@ -71,8 +71,6 @@ struct Track {
   double speed_sigma{0.0};  ///< [m/s] std of each velocity component (filter covariance)
   double width{0.0};        ///< [m] width of the last matched cluster
   bool confirmed{false};
-  /// Confirmed and once faster than the noise floor: a person (z_safe_person), not a post.
-  bool moved{false};
   int misses{0};  ///< consecutive scans without a match
   int age{0};     ///< scans since birth
 };

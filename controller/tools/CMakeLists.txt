@@ -2,6 +2,7 @@
 # control law: it may allocate and use the standard library freely.
 add_library(safenav_controller_sim STATIC
   sim_world.cpp
+  baseline.cpp
   png_writer.cpp
   plot.cpp
 )

@@ -1,11 +1,11 @@
-// safenav_montecarlo: randomized closed-loop episodes (docs/controller.md §Monte-Carlo).
-//   safenav_montecarlo [--episodes N] [--seed S] [--heading away|tangent] [--track 0|1]
-// Prints one summary line; exit status 1 if any episode came closer than z_safe - 1 mm.
+// safenav_montecarlo: randomized closed-loop episodes (docs/controller.md §9).
+// Run with --help for the options. Exit status 1 if any episode inside the stated bounds
+// violated a clearance (1 mm tolerance), 2 on a usage error.
+
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <string>
 #include <vector>
 
@@ -13,55 +13,167 @@
 
 using namespace safenav::controller;
 
-int main(int argc, char** argv) {
-  int episodes = 10000;
-  std::uint64_t seed = 1;
-  int heading = static_cast<int>(AvoidHeading::Tangent);
-  int track = ControllerParams{}.track_obstacles;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--episodes"))
-      episodes = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--seed"))
-      seed = std::strtoull(argv[i + 1], nullptr, 10);
-    else if (!std::strcmp(argv[i], "--track"))
-      track = std::atoi(argv[i + 1]) != 0 ? 1 : 0;
-    else if (!std::strcmp(argv[i], "--heading"))
-      heading = std::strcmp(argv[i + 1], "away") ? 1 : 0;
-    else {
-      std::fprintf(stderr, "unknown option %s\n", argv[i]);
-      return 2;
-    }
-  }
-  int reached = 0, violations = 0, infeasible_episodes = 0, failed = 0;
-  double worst_margin = 1e9;
+namespace {
+
+/// One row of the table: a loop condition, how it is drawn per episode.
+struct Condition {
+  std::string name;
+  bool within_bounds{true};  ///< violations here fail the run
+  bool random{false};        ///< draw per episode within the bounds
+  sim::LoopConditions fixed;
+  double max_delay_param{-1.0};  ///< if >= 0, overrides max_actuation_delay
+};
+
+struct Tally {
+  int episodes{0}, reached{0}, violations{0}, person_violations{0}, infeasible{0}, refused{0},
+      stuck{0}, failed{0};
+  double worst{1e9}, worst_person{1e9};
   std::vector<double> times;
-  for (int e = 0; e < episodes; ++e) {
-    sim::Episode ep = sim::random_episode(seed + static_cast<std::uint64_t>(e));
-    ep.params.avoid_heading = heading;
-    ep.params.track_obstacles = track;
-    const sim::EpisodeResult r = sim::run_episode(ep);
-    worst_margin = std::min(worst_margin, r.min_clearance - ep.params.z_safe);
-    if (r.violated) {
-      ++violations;
-      std::printf("VIOLATION seed=%llu clearance=%.4f z_safe=%.3f\n",
-                  static_cast<unsigned long long>(seed + e), r.min_clearance, ep.params.z_safe);
+};
+
+void add(Tally& t, const sim::Episode& ep, const sim::EpisodeResult& r) {
+  ++t.episodes;
+  t.reached += r.reached;
+  t.violations += r.violated;
+  t.person_violations += r.violated_person;
+  t.infeasible += r.infeasible_steps > 0;
+  t.refused += r.refused_steps > 0;
+  t.stuck += r.stuck_steps > 0;
+  t.failed += r.failed_steps > 0;
+  t.worst = std::min(t.worst, r.min_clearance - r.z_reference);
+  const double z_person = std::max(ep.params.z_safe, ep.params.z_safe_person);
+  t.worst_person = std::min(t.worst_person, r.min_clearance_person - z_person);
+  if (r.reached) t.times.push_back(r.time);
+}
+
+std::string metres(double x) {
+  if (x > 1e8) return "–";
+  char b[32];
+  std::snprintf(b, sizeof b, "%+.3f m", x);
+  return b;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Randomized closed-loop episodes of the CLF-CBF-QP controller (docs/controller.md §9).\n"
+      "Prints a markdown table: one row per loop condition and law."};
+  int episodes = 1000;
+  std::uint64_t seed = 1;
+  std::string heading = "tangent";
+  int track = ControllerParams{}.track_obstacles;
+  std::string scenario = "all";
+  std::string suite = "bounds";
+  bool baseline = true;
+  bool verbose = false;
+  std::string law_choice = "both";
+  int only_row = -1;
+  app.add_option("--episodes", episodes, "episodes per row (default 1000)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--seed", seed, "first episode seed; episode e uses seed + e (default 1)");
+  app.add_option("--heading", heading, "z2 heading")->check(CLI::IsMember({"tangent", "away"}));
+  app.add_option("--track", track, "1: run the obstacle tracker (default 1)")
+      ->check(CLI::Range(0, 1));
+  std::vector<std::string> kinds{"all"};
+  for (int k = 0; k < static_cast<int>(sim::Scenario::kCount); ++k) {
+    kinds.push_back(sim::to_string(static_cast<sim::Scenario>(k)));
+  }
+  app.add_option("--scenario", scenario,
+                 "episode kind, or all: episode e is kind e mod 7 (default all)")
+      ->check(CLI::IsMember(kinds));
+  app.add_option("--suite", suite,
+                 "ideal: no delay only; bounds: ideal, random within the bounds, the worst "
+                 "corner; outside: uninformed delays and delays beyond the bound (default "
+                 "bounds)")
+      ->check(CLI::IsMember({"ideal", "bounds", "outside", "full"}));
+  app.add_flag("!--no-baseline", baseline, "skip the baseline rows (same as --law clf)");
+  app.add_option("--law", law_choice, "which law to run (default both)")
+      ->check(CLI::IsMember({"clf", "baseline", "both"}));
+  app.add_option("--row", only_row, "run only this row of the suite (0-based; default all)");
+  app.add_flag("--verbose", verbose, "print every violating episode");
+  CLI11_PARSE(app, argc, argv);
+
+  std::vector<Condition> conditions;
+  auto row = [&](std::string name, bool within, bool random, sim::LoopConditions fixed,
+                 double max_delay_param = -1.0) {
+    Condition c;
+    c.name = std::move(name);
+    c.within_bounds = within;
+    c.random = random;
+    c.fixed = fixed;
+    c.max_delay_param = max_delay_param;
+    conditions.push_back(c);
+  };
+  auto want = [&](const char* s) { return suite == s || suite == "full"; };
+  if (want("ideal") || want("bounds")) row("no delay, fresh scans, exact speed", true, false, {});
+  if (want("bounds")) {
+    row("random within the bounds", true, true, {});
+    row("100 ms delay, 50 ms lag, speed 10 % low, scan 75 ms old", true, false,
+        {4, 0.05, -0.1, 3, true});
+    row("100 ms delay, 50 ms lag, speed 10 % high, scan 75 ms old", true, false,
+        {4, 0.05, 0.1, 3, true});
+  }
+  if (want("outside")) {
+    for (int k : {1, 2, 4}) {
+      row("delay " + std::to_string(25 * k) + " ms NOT passed to the controller", false, false,
+          {k, 0.0, 0.0, 0, false});
     }
-    if (r.infeasible_steps > 0) ++infeasible_episodes;
-    if (r.failed_steps > 0) ++failed;
-    if (r.reached) {
-      ++reached;
-      times.push_back(r.time);
+    for (int k : {6, 8, 12}) {
+      row("delay " + std::to_string(25 * k) + " ms (beyond D = 100 ms, bound lifted)", false, false,
+          {k, 0.05, -0.1, 3, true}, 0.5);
     }
   }
-  std::sort(times.begin(), times.end());
-  const double median = times.empty() ? 0.0 : times[times.size() / 2];
-  const double p90 = times.empty() ? 0.0 : times[times.size() * 9 / 10];
+
   std::printf(
-      "episodes=%d heading=%s track=%d seed=%llu reached=%d (%.1f%%) median_time=%.1fs "
-      "p90_time=%.1fs "
-      "violations=%d worst(clearance-z_safe)=%.4fm episodes_with_infeasible=%d solver_failed=%d\n",
-      episodes, heading == 0 ? "away" : "tangent", track, static_cast<unsigned long long>(seed),
-      reached, 100.0 * reached / std::max(episodes, 1), median, p90, violations, worst_margin,
-      infeasible_episodes, failed);
-  return violations == 0 ? 0 : 1;
+      "| condition | law | episodes | goals reached | median time | clearance violations | "
+      "worst (clearance − z_safe) | person violations (robot closing) | worst (clearance − "
+      "z_safe_person) | episodes with Infeasible | with Stuck | refused |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  int bad = 0;
+  if (!baseline) law_choice = "clf";
+  for (std::size_t ci = 0; ci < conditions.size(); ++ci) {
+    if (only_row >= 0 && static_cast<int>(ci) != only_row) continue;
+    const Condition& cond = conditions[ci];
+    for (int law = 0; law < 2; ++law) {
+      if ((law == 0 && law_choice == "baseline") || (law == 1 && law_choice == "clf")) continue;
+      Tally t;
+      for (int e = 0; e < episodes; ++e) {
+        const std::uint64_t s = seed + static_cast<std::uint64_t>(e);
+        const auto kind =
+            scenario == "all"
+                ? static_cast<sim::Scenario>(e % static_cast<int>(sim::Scenario::kCount))
+                : static_cast<sim::Scenario>(std::find(kinds.begin(), kinds.end(), scenario) -
+                                             kinds.begin() - 1);
+        sim::Episode ep = sim::scenario_episode(kind, s);
+        ep.params.avoid_heading = heading == "away" ? 0 : 1;
+        ep.params.track_obstacles = track;
+        ep.loop = cond.random ? sim::random_conditions(s, 4, 0.05, 0.1, 3) : cond.fixed;
+        if (cond.max_delay_param >= 0.0) ep.params.max_actuation_delay = cond.max_delay_param;
+        ep.baseline = law == 1;
+        const sim::EpisodeResult r = sim::run_episode(ep);
+        add(t, ep, r);
+        if (verbose && (r.violated || r.violated_person)) {
+          std::printf("VIOLATION %s %s seed=%llu kind=%s clearance-z=%.4f person-z=%.4f\n",
+                      cond.name.c_str(), law ? "baseline" : "clf-cbf",
+                      static_cast<unsigned long long>(s), sim::to_string(kind),
+                      r.min_clearance - r.z_reference,
+                      r.min_clearance_person - std::max(ep.params.z_safe, ep.params.z_safe_person));
+        }
+      }
+      std::sort(t.times.begin(), t.times.end());
+      const double median = t.times.empty() ? 0.0 : t.times[t.times.size() / 2];
+      std::printf("| %s | %s | %d | %d (%.1f %%) | %.1f s | %d | %s | %d | %s | %d | %d | %d |\n",
+                  cond.name.c_str(), law ? "baseline (graceful + collision check)" : "CLF-CBF-QP",
+                  t.episodes, t.reached, 100.0 * t.reached / std::max(1, t.episodes), median,
+                  t.violations, metres(t.worst).c_str(), t.person_violations,
+                  metres(t.worst_person).c_str(), t.infeasible, t.stuck, t.refused);
+      std::fflush(stdout);
+      if (law == 0 && cond.within_bounds) bad += t.violations + t.person_violations + t.failed;
+    }
+  }
+  std::printf("seed=%llu episodes=%d scenario=%s heading=%s track=%d suite=%s\n",
+              static_cast<unsigned long long>(seed), episodes, scenario.c_str(), heading.c_str(),
+              track, suite.c_str());
+  return bad == 0 ? 0 : 1;
 }

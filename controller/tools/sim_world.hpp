@@ -4,6 +4,7 @@
 // acceleration-limited unicycle, and an episode runner that checks the true clearance.
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "controller/controller.hpp"
@@ -16,6 +17,26 @@ struct Circle {
   double x{0.0}, y{0.0};    ///< [m]
   double radius{0.3};       ///< [m]
   double vx{0.0}, vy{0.0};  ///< [m/s]
+  bool person{false};       ///< clearance judged against z_safe_person
+  /// [m] invisible and intangible until the robot's gap to it first drops below this (an
+  /// occluded pillar or person stepping out); +inf: always there
+  double appear_within{std::numeric_limits<double>::infinity()};
+};
+
+/// A wall: the points within kWallHalfThickness of the segment between two points (a capsule;
+/// a zero-thickness wall seen edge-on would be invisible to the laser).
+struct Segment {
+  double x0{0.0}, y0{0.0}, x1{0.0}, y1{0.0};  ///< [m]
+};
+inline constexpr double kWallHalfThickness = 0.05;  ///< [m]
+
+/// How the simulated loop departs from the ideal one (the real base and laser).
+struct LoopConditions {
+  int delay_periods{0};          ///< each command reaches the base this many periods late
+  double velocity_lag{0.0};      ///< [s] first-order lag after the base's rate limiter
+  double speed_error{0.0};       ///< measured speed and yaw rate = true x (1 + this)
+  int scan_age_periods{0};       ///< each scan shows the world this many periods ago
+  bool inform_controller{true};  ///< pass the delay and scan age in ControlInput
 };
 
 /// A planar laser like the Hokuyo UTM-30LX, at the base_link origin.
@@ -31,8 +52,16 @@ struct LaserSpec {
 void simulate_scan(const Pose2& pose, const std::vector<Circle>& circles, const LaserSpec& spec,
                    std::vector<float>& ranges);
 
+/// Same, with walls as well (circles given are all visible).
+void simulate_scan(const Pose2& pose, const std::vector<Circle>& circles,
+                   const std::vector<Segment>& walls, const LaserSpec& spec,
+                   std::vector<float>& ranges);
+
 /// Smallest surface-to-surface gap [m] between the robot disc and any circle (+inf if none).
 double true_clearance(const Pose2& pose, double robot_radius, const std::vector<Circle>& circles);
+
+/// Smallest gap [m] to the walls (+inf if none).
+double wall_clearance(const Pose2& pose, double robot_radius, const std::vector<Segment>& walls);
 
 struct Episode {
   Pose2 start;
@@ -43,6 +72,11 @@ struct Episode {
   bool give_obstacle_velocity{false};  ///< tag scan points with the true circle velocity
                                        ///< (overrides params.track_obstacles' estimates)
   bool record_path{false};
+  std::vector<Segment> walls;
+  LoopConditions loop;
+  double z_safe_change_time{-1.0};  ///< [s] if >= 0, z_safe becomes z_safe_changed then
+  double z_safe_changed{0.0};       ///< [m]
+  bool baseline{false};  ///< drive with the baseline law (baseline.hpp) instead of Controller
 };
 
 struct EpisodeResult {
@@ -50,7 +84,17 @@ struct EpisodeResult {
   double time{0.0};                  ///< [s] until GoalReached, or the time limit
   double min_clearance{0.0};         ///< [m] smallest true gap over the run (checked 5x per period)
   double min_clearance_moving{0.0};  ///< [m] the same, only while the robot moves (|v| > 1 mm/s)
-  bool violated{false};              ///< min_clearance < z_safe - 1 mm
+  /// min_clearance < z_safe - 1 mm (the smaller z_safe if it changed); walls and circles that
+  /// are not people
+  bool violated{false};
+  double min_clearance_person{0.0};  ///< [m] smallest gap to a person, robot closing it itself
+  bool violated_person{false};       ///< that gap < z_safe_person - 1 mm
+  /// [m] smallest gap to anything while the robot's own motion closes it (v toward it)
+  double min_clearance_approaching{0.0};
+  double z_reference{0.0};  ///< [m] the z_safe `violated` is judged against
+  int refused_steps{0};     ///< DelayExceeded / ScanTooOld
+  int stuck_steps{0};
+  double mean_speed{0.0};  ///< [m/s] path length / time
   int infeasible_steps{0};
   int failed_steps{0};  ///< SolverFailed or InvalidInput
   int avoid_steps{0};
@@ -64,6 +108,28 @@ EpisodeResult run_episode(const Episode& episode);
 /// A random episode: start/goal in a square arena of side `arena` [m], 1-20 circles kept clear
 /// of start and goal, z_safe uniform in [0.1, 0.5] m.
 Episode random_episode(std::uint64_t seed, double arena = 10.0);
+
+/// Kinds of the extended Monte-Carlo (scenario_episode).
+enum class Scenario : int {
+  Clutter = 0,  ///< random_episode
+  Walls,        ///< a walled room with a few pillars
+  Corridor,     ///< a corridor 0.1-0.5 m wider than 2 (R + z_safe), goal at the far end
+  Doorway,      ///< a wall with a door 0.1-0.4 m wider than 2 (R + z_safe)
+  Appearing,    ///< pillars appearing ahead of the robot, beyond its stopping distance
+  People,       ///< 1-4 people (r = 0.25 m) walking at 0.3-2 m/s across the route
+  ZSafeChange,  ///< z_safe raised (by up to 0.4 m) while driving
+  kCount
+};
+const char* to_string(Scenario s);
+
+/// One episode of the given kind from `seed` (reproducible).
+Episode scenario_episode(Scenario kind, std::uint64_t seed);
+
+/// Loop conditions drawn uniformly within the stated bounds (docs/controller.md §7):
+/// delay 0..max_delay_periods, lag 0..max_lag, speed error +-max_speed_error, scan age
+/// 0..max_age_periods.
+LoopConditions random_conditions(std::uint64_t seed, int max_delay_periods, double max_lag,
+                                 double max_speed_error, int max_age_periods);
 
 /// Tolerance on clearance violations used everywhere [m].
 inline constexpr double kClearanceTolerance = 1e-3;

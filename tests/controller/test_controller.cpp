@@ -104,17 +104,15 @@ TEST(Controller, RandomInputsGiveCommandsInsideLimitsThatKeepEveryBarrierRow) {
       const double h_dot = b.rate.at(out.command);
       const double h_dot_brake = b.rate.at({brake, out.command.omega});
       const bool zeroing = h_dot >= std::min(-p.cbf_alpha * b.h, h_dot_brake) - 1e-6;
-      const bool reciprocal =
-          p.cbf_reciprocal == 0 || b.h <= 0 ||
-          h_dot >= std::min(-p.cbf_gamma * b.h * b.h * b.h, h_dot_brake) - 1e-6;
+      const bool reciprocal = p.cbf_reciprocal == 0 || b.h <= 0 ||
+                              h_dot >= std::min(-p.cbf_gamma * b.h * b.h * b.h, h_dot_brake) - 1e-6;
       EXPECT_TRUE(zeroing && reciprocal)
           << "v " << out.command.v << " brake " << brake << " h " << b.h << " hdot " << h_dot;
       // The braking-distance bound holds for Ok commands, unless the command is the brake
       // (the final in-place turn brakes without a QP).
       // (The bound takes the largest true speed the measurement error allows.)
-      const BrakingModel m{p.control_period,     p.max_linear_acceleration,
-                           in.velocity.omega,    p.max_yaw_rate,
-                           p.max_angular_acceleration, p.safety_margin,
+      const BrakingModel m{p.control_period, p.max_linear_acceleration,  in.velocity.omega,
+                           p.max_yaw_rate,   p.max_angular_acceleration, p.safety_margin,
                            p.velocity_lag};
       const double eps = p.speed_measurement_error / (1.0 - p.speed_measurement_error);
       const double v0_high = in.velocity.v * (1.0 + eps);

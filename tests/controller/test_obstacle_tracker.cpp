@@ -632,7 +632,10 @@ TEST(ObstacleTracker, TrackedWalkerIsAtLeastAsSafeAsStaticPointsInClosedLoop) {
         EXPECT_EQ(r.failed_steps, 0);
         (track ? below_tracked : below_static) += r.violated;
         if (track) {
-          moving_tracked += r.min_clearance_moving < ep.params.z_safe - sim::kClearanceTolerance;
+          // Lost while the robot's own motion closes the gap (a person walking into a robot
+          // that drives away from it, out of the laser's blind spot, does not count).
+          moving_tracked +=
+              r.min_clearance_approaching < ep.params.z_safe - sim::kClearanceTolerance;
         }
       }
       ++runs;
