@@ -140,7 +140,7 @@ void Controller::reset() {
   arrived_ = false;
   have_goal_ = false;
   history_.clear();
-  at_rest_time_ = 0.0;
+  have_anchor_ = false;
   solver_.reset();
 }
 
@@ -164,7 +164,6 @@ ControlOutput Controller::step(const ControlInput& in) {
   const Twist2 zero{0.0, 0.0};
   if (!valid(in)) {
     solver_.reset();
-    at_rest_time_ = 0.0;
     return finish(ControlStatus::InvalidInput, zero);
   }
   for (const Obstacle& o : in.obstacles.view()) {
@@ -222,7 +221,7 @@ ControlOutput Controller::step(const ControlInput& in) {
     have_goal_ = true;
     goal_ = in.goal;
     arrived_ = false;
-    at_rest_time_ = 0.0;
+    have_anchor_ = false;
     solver_.reset();
   }
 
@@ -309,6 +308,30 @@ ControlOutput Controller::step(const ControlInput& in) {
   const ValueRate v1 = clf_v1(polar, rates);
   out.V1 = v1.value;
   const double heading_error = wrap_angle(in.goal.yaw - pose.yaw);
+  // Equilibrium monitor: neither moved 0.25 m nor got 0.05 m nearer the goal for
+  // equilibrium_timeout (sitting still, turning on the spot or rocking back and forth), or
+  // circling without getting stuck_min_progress nearer than ever for stuck_timeout.
+  constexpr double kLeftTheSpot = 0.25;    // [m]
+  constexpr double kNearerTheGoal = 0.05;  // [m]
+  if (!have_anchor_ || std::hypot(pose.x - anchor_.x, pose.y - anchor_.y) > kLeftTheSpot ||
+      polar.r < anchor_r_ - kNearerTheGoal) {
+    if (!have_anchor_ || polar.r < best_r_ - p.stuck_min_progress) {
+      best_r_ = polar.r;
+      no_progress_time_ = 0.0;
+    }
+    have_anchor_ = true;
+    anchor_ = pose;
+    anchor_r_ = polar.r;
+    at_rest_time_ = 0.0;
+  } else {
+    at_rest_time_ += T;
+  }
+  if (polar.r < best_r_ - p.stuck_min_progress) {
+    best_r_ = polar.r;
+    no_progress_time_ = 0.0;
+  } else {
+    no_progress_time_ += T;
+  }
   if (in.final_goal) {
     if (arrived_ && polar.r > tuning::kArrivalReleaseFactor * p.goal_position_tolerance) {
       arrived_ = false;
@@ -317,12 +340,9 @@ ControlOutput Controller::step(const ControlInput& in) {
         std::abs(heading_error) <= p.goal_heading_tolerance) {
       arrived_ = true;
     }
-    if (arrived_) {
-      at_rest_time_ = 0.0;
-      return finish(ControlStatus::GoalReached, brake);
-    }
+    if (arrived_ || polar.r <= p.goal_position_tolerance) have_anchor_ = false;
+    if (arrived_) return finish(ControlStatus::GoalReached, brake);
     if (polar.r <= p.goal_position_tolerance) {
-      at_rest_time_ = 0.0;
       // The polar model is singular at r = 0: finish with a turn in place, which moves no
       // point of the disc footprint and so keeps every barrier.
       out.aligning = true;
@@ -349,9 +369,16 @@ ControlOutput Controller::step(const ControlInput& in) {
   double nearest_h = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     // Only obstacles toward the desired heading and nearer than the goal can block the way.
+    // And only those the swept disc would touch driving that way: a corridor wall beside the
+    // line does not block it (steering around it led out of corridors and doorways).
     const double surface_distance = barriers[i].d - p.robot_radius - obstacles[i].radius;
-    if (std::abs(wrap_angle(barriers[i].bearing + z1.value)) <= p.avoid_cone &&
-        surface_distance < polar.r && barriers[i].h < nearest_h) {
+    const double off_desired = wrap_angle(barriers[i].bearing + z1.value);
+    const double lateral = std::abs(barriers[i].d * std::sin(off_desired));
+    const double z_i = barriers[i].d - p.robot_radius - obstacles[i].radius - barriers[i].h;
+    const bool in_the_way =
+        std::cos(off_desired) <= 0.0 || lateral < p.robot_radius + obstacles[i].radius + z_i;
+    if (std::abs(off_desired) <= p.avoid_cone && in_the_way && surface_distance < polar.r &&
+        barriers[i].h < nearest_h) {
       nearest_h = barriers[i].h;
       nearest = static_cast<int>(i);
     }
@@ -365,9 +392,10 @@ ControlOutput Controller::step(const ControlInput& in) {
   };
   // Deadlock rule (the CLF-CBF-QP's non-goal equilibria, Reis et al. 2021): at rest away from
   // the goal for equilibrium_timeout, steer around the blocking obstacle, alternating sides.
-  const bool stuck = at_rest_time_ >= p.equilibrium_timeout;
+  const bool stuck = at_rest_time_ >= p.equilibrium_timeout || no_progress_time_ >= p.stuck_timeout;
   if (stuck) {
-    at_rest_time_ = 0.0;
+    have_anchor_ = false;
+    no_progress_time_ = 0.0;
     int blocking = nearest;
     if (blocking < 0) {
       double best = std::numeric_limits<double>::infinity();
@@ -470,7 +498,6 @@ ControlOutput Controller::step(const ControlInput& in) {
   const double qp_omega = solved ? std::clamp(sol.x[kOmega], w_range.lo, w_range.hi) : brake.omega;
 
   if (infeasible) {
-    at_rest_time_ = 0.0;
     // Nearly stopped: turning in place moves no point of the disc, so the steering objective
     // may turn it. Moving: brake straight (the plan the bound certified), unless braking while
     // turning at full rate to one side keeps more clearance on the obstacles in view.
@@ -488,7 +515,6 @@ ControlOutput Controller::step(const ControlInput& in) {
     return finish(ControlStatus::Infeasible, {0.0, omega});
   }
   if (!solved) {
-    at_rest_time_ = 0.0;
     return finish(sol.status == QpStatus::Infeasible ? ControlStatus::Infeasible
                                                      : ControlStatus::SolverFailed,
                   zero);
@@ -502,19 +528,6 @@ ControlOutput Controller::step(const ControlInput& in) {
     if (rows[i].v_coef * v >= rows[i].rhs - tuning::kActiveRowTolerance) ++out.active_rows;
   }
   if (v >= forward_bound - tuning::kActiveRowTolerance) ++out.active_rows;
-  // Equilibrium monitor: sitting still (command and speed) away from the goal, and the
-  // distance to the goal not shrinking meanwhile (a slow final approach is not an equilibrium).
-  constexpr double kStillSpeed = 0.02;    // [m/s]
-  constexpr double kStillYawRate = 0.02;  // [rad/s]
-  const bool still = std::abs(v) < kStillSpeed && std::abs(in.velocity.v) < kStillSpeed &&
-                     std::abs(qp_omega) < kStillYawRate;
-  if (!still) {
-    at_rest_time_ = 0.0;
-  } else {
-    if (at_rest_time_ == 0.0) at_rest_r_ = polar.r;
-    at_rest_time_ += T;
-    if (at_rest_r_ - polar.r > std::min(0.01, 0.1 * at_rest_r_)) at_rest_time_ = 0.0;
-  }
   return finish(stuck ? ControlStatus::Stuck : ControlStatus::Ok, {v, qp_omega});
 }
 

@@ -25,7 +25,8 @@ enum class ControlStatus : std::uint8_t {
   SolverFailed,   ///< the QP solver gave up; braking
   DelayExceeded,  ///< measured command delay above max_actuation_delay: refusing to move
   ScanTooOld,     ///< obstacle data older than max_scan_age: refusing to move
-  Stuck,          ///< at rest, away from the goal, for equilibrium_timeout: the command (safe)
+  Stuck,          ///< no progress (0.25 m moved or 0.05 m nearer the goal) for
+                  ///< equilibrium_timeout: the command (safe)
                   ///< applies the deadlock rule (docs/controller.md §5)
 };
 const char* to_string(ControlStatus status);
@@ -113,9 +114,15 @@ class Controller {
   bool have_goal_{false};
   Pose2 goal_{};
   CommandHistory history_;
-  double at_rest_time_{0.0};  ///< [s] how long the robot has sat still away from the goal
-  double at_rest_r_{0.0};     ///< [m] distance to the goal when it sat down
-  int deadlock_side_{1};      ///< tangent side of the next deadlock escape (alternates)
+  /// Equilibrium monitor: where the robot was, and how near the goal, when it last made
+  /// progress, and for how long [s] it has made none since.
+  bool have_anchor_{false};
+  Pose2 anchor_{};
+  double anchor_r_{0.0};
+  double at_rest_time_{0.0};
+  double best_r_{0.0};            ///< [m] nearest the goal since the last progress
+  double no_progress_time_{0.0};  ///< [s] since the goal got stuck_min_progress nearer
+  int deadlock_side_{1};          ///< tangent side of the next deadlock escape (alternates)
 };
 
 }  // namespace safenav::controller

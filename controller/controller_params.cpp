@@ -68,7 +68,8 @@ const ParamField kFields[] = {
     real("recovery_speed", &P::recovery_speed, 0.01, 1.0, "m/s",
          "speed cap while backing out of a violated clearance (e.g. z_safe raised)"),
     real("equilibrium_timeout", &P::equilibrium_timeout, 0.1, 60.0, "s",
-         "at rest this long away from the goal: status Stuck and the deadlock rule"),
+         "neither 0.25 m moved nor 0.05 m nearer the goal for this long: status Stuck and the "
+         "deadlock rule"),
     real("goal_position_tolerance", &P::goal_position_tolerance, 0.005, 1.0, "m", "arrival radius"),
     real("goal_heading_tolerance", &P::goal_heading_tolerance, 0.005, kPi, "rad",
          "arrival heading error"),

@@ -52,7 +52,7 @@ struct ControllerParams {
   double velocity_lag{0.05};            ///< [s] bound on the base's first-order velocity lag
   double speed_measurement_error{0.1};  ///< [-] bound on |measured - true| / true speed
   double recovery_speed{0.10};          ///< [m/s] speed cap while outside the safe set
-  double equilibrium_timeout{1.5};      ///< [s] at rest this long, not at the goal: Stuck
+  double equilibrium_timeout{3.0};      ///< [s] no progress this long, not at the goal: Stuck
   // Goal handling.
   double goal_position_tolerance{0.05};  ///< [m] arrival radius
   double goal_heading_tolerance{0.05};   ///< [rad] arrival heading error
