@@ -50,10 +50,13 @@ Prediction predict(const Twist2& velocity, int count, const Ago& ago, double del
                    const UnicycleLimits& limits) {
   Prediction p{{0.0, 0.0, 0.0}, velocity};
   if (!(delay > 0.0)) return p;
-  const int steps = std::max(1, static_cast<int>(std::ceil(delay / kPredictionStep)));
-  const double h = delay / steps;
+  // Substeps divide the period, so none straddles the arrival of a command.
+  const double h = period / std::max(1.0, std::ceil(period / kPredictionStep - 1e-9));
+  const int steps = std::max(1, static_cast<int>(std::ceil(delay / h - 1e-9)));
   for (int i = 0; i < steps; ++i) {
-    Twist2 cmd = command_at((i + 0.5) * h, delay, period, count, velocity, ago);
+    const double hi = std::min(h, delay - i * h);
+    if (hi <= 0.0) break;
+    Twist2 cmd = command_at(i * h + 0.5 * hi, delay, period, count, velocity, ago);
     cmd.v = std::clamp(cmd.v, -limits.max_reverse_speed, limits.max_forward_speed);
     cmd.omega = std::clamp(cmd.omega, -limits.max_yaw_rate, limits.max_yaw_rate);
     const Twist2 before = p.velocity;
