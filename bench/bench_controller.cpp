@@ -76,11 +76,48 @@ void BM_ControllerStep(benchmark::State& state) {
     const ControlOutput out = controller.step(in);
     benchmark::DoNotOptimize(out.command);
     rows = in.obstacles.size;
-    if (out.status != ControlStatus::Ok) state.SkipWithError("controller step not Ok");
+    // The same input every iteration: after stuck_timeout of them the monitor says Stuck.
+    if (out.status != ControlStatus::Ok && out.status != ControlStatus::Stuck) {
+      state.SkipWithError("controller step not Ok");
+    }
   }
   state.counters["obstacles"] = rows;
 }
 BENCHMARK(BM_ControllerStep)->Arg(1)->Arg(4)->Arg(16)->Arg(32)->Unit(benchmark::kMicrosecond);
+
+// The same step with the loop as it runs: 100 ms actuation delay (four commands in flight,
+// predicted over) and a 75 ms old scan (every row compensated for ego-motion), the bounds of
+// docs/controller.md §7.
+void BM_ControllerStepPredicted(benchmark::State& state) {
+  ControllerParams params;
+  params.scan_sectors = static_cast<int>(state.range(0));
+  Controller controller(params);
+  const std::vector<float> ranges = room_scan();
+  const ScanView scan{ranges, -2.35619449, 0.00436332313, 0.023, 30.0, {}};
+  const ExtractionSettings extraction{params.scan_sectors, params.scan_influence_range,
+                                      params.point_radius};
+  ControlInput in;
+  in.pose = {0.0, 0.0, 0.0};
+  in.velocity = {0.5, 0.1};
+  in.goal = {6.0, 1.0, 0.0};
+  in.command_delay = params.max_actuation_delay;
+  in.scan_age = params.max_scan_age;
+  const safenav::Twist2 sent[4] = {{0.5, 0.1}, {0.51, 0.12}, {0.52, 0.14}, {0.53, 0.16}};
+  in.sent_commands = sent;
+  int rows = 0;
+  for (auto _ : state) {
+    in.obstacles = extract_obstacles(scan, extraction);
+    const ControlOutput out = controller.step(in);
+    benchmark::DoNotOptimize(out.command);
+    rows = in.obstacles.size;
+    // The same input every iteration: after stuck_timeout of them the monitor says Stuck.
+    if (out.status != ControlStatus::Ok && out.status != ControlStatus::Stuck) {
+      state.SkipWithError("controller step not Ok");
+    }
+  }
+  state.counters["obstacles"] = rows;
+}
+BENCHMARK(BM_ControllerStepPredicted)->Arg(32)->Unit(benchmark::kMicrosecond);
 
 void BM_ExtractObstaclesOnly(benchmark::State& state) {
   const std::vector<float> ranges = room_scan();
