@@ -90,11 +90,12 @@ Interval reachable(double x0, double step, double lo, double hi) {
 double toward_zero(const Interval& i) { return std::clamp(0.0, i.lo, i.hi); }
 
 /// Smallest h over the fallback plan "command v = 0 and yaw rate `omega_cmd`" from `v`, on the
-/// given obstacles (moving at their velocity), sampled every 20 ms until the stop.
+/// given obstacles (moving at their velocity), sampled every 50 ms until the stop (at most 1.6 s
+/// from 0.8 m/s: 33 samples, so an Infeasible step stays within the step's time budget).
 double fallback_clearance(const Barrier* barriers, const Obstacle* obstacles, std::size_t n,
                           const Twist2& v, double omega_cmd, const ControllerParams& p,
                           double robot_radius) {
-  constexpr double kStep = 0.02;
+  constexpr double kStep = 0.05;
   Pose2 pose{};
   Twist2 vel = v;
   double worst = std::numeric_limits<double>::infinity();
