@@ -162,6 +162,7 @@ void BM_ControllerStepTracked(benchmark::State& state) {
   double t = 0.0;
   std::size_t k = 0;
   int moving_rows = 0;
+  double steps = 0.0, infeasible = 0.0;
   for (auto _ : state) {
     const ScanView scan{frames[k % frames.size()], kAngleMin, kIncrement, 0.023, 30.0, {}};
     if (++k % frames.size() == 0) tracker.reset();
@@ -171,13 +172,18 @@ void BM_ControllerStepTracked(benchmark::State& state) {
     tracker.annotate(in.obstacles, beams);
     const ControlOutput out = controller.step(in);
     benchmark::DoNotOptimize(out.command);
-    if (out.status != ControlStatus::Ok && out.status != ControlStatus::Infeasible) {
+    steps += 1.0;
+    infeasible += out.status == ControlStatus::Infeasible;
+    if (out.status != ControlStatus::Ok && out.status != ControlStatus::Infeasible &&
+        out.status != ControlStatus::Stuck) {
       state.SkipWithError("controller step failed");
     }
     moving_rows = 0;
     for (const Obstacle& o : in.obstacles.view()) moving_rows += o.vx != 0.0 || o.vy != 0.0;
   }
   state.counters["rows_with_velocity"] = moving_rows;
+  // Share of Infeasible steps: those also run the fallback's braking-path simulation.
+  state.counters["infeasible_share"] = steps > 0.0 ? infeasible / steps : 0.0;
 }
 BENCHMARK(BM_ControllerStepTracked)->Unit(benchmark::kMicrosecond);
 
