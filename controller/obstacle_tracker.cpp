@@ -422,11 +422,16 @@ void ObstacleTracker::annotate(ObstacleSet& rows, std::span<const int> row_beams
     Obstacle& o = rows.items[static_cast<std::size_t>(i)];
     o.vx = 0.0;
     o.vy = 0.0;
+    o.person = false;
     if (static_cast<std::size_t>(i) >= row_beams.size()) continue;
     const int beam = row_beams[static_cast<std::size_t>(i)];
     for (const Cluster& c : clusters()) {
       if (beam < c.first_beam || beam > c.last_beam || c.track < 0) continue;
-      const RowVelocity v = row_velocity(o.x, o.y, tracks_[static_cast<std::size_t>(c.track)]);
+      const Track& track = tracks_[static_cast<std::size_t>(c.track)];
+      const RowVelocity v = row_velocity(o.x, o.y, track);
+      // A person: a confirmed track moving now (a post with a spurious velocity once must not
+      // keep the larger clearance for good).
+      o.person = track.confirmed && std::hypot(track.vx, track.vy) >= settings_.min_speed;
       o.vx = v.vx;
       o.vy = v.vy;
       break;
