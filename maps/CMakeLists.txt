@@ -18,7 +18,8 @@ add_library(safenav_maps STATIC
   ompl_adapters.cpp
   roadmap_planner.cpp
   roadmap_repair.cpp
-  roadmap_query.cpp)
+  roadmap_query.cpp
+  route_smoothing.cpp)
 target_link_libraries(safenav_maps
   PUBLIC safenav_controller
   PRIVATE ${OpenCV_LIBS} yaml-cpp ${OMPL_LIBRARIES} Threads::Threads)

@@ -60,8 +60,12 @@ void PlannerConfig::validate() const {
         build_time_limit, " s", "must be finite and > 0");
   check(std::isfinite(query_time_limit) && query_time_limit > 0.0, "query_time_limit",
         query_time_limit, " s", "must be finite and > 0");
-  check(grid_search_cells >= 1 && grid_search_cells <= 400'000'000, "grid_search_cells",
-        grid_search_cells, " cells", "must be in 1..400000000");
+  check(std::isfinite(preferred_clearance) && preferred_clearance >= 0.0, "preferred_clearance",
+        preferred_clearance, " m", "must be finite and >= 0");
+  check(max_waypoints >= 2 && max_waypoints <= 100'000, "max_waypoints", max_waypoints, "",
+        "must be in 2..100000");
+  check(grid_search_cells >= 0 && grid_search_cells <= 400'000'000, "grid_search_cells",
+        grid_search_cells, " cells", "must be in 0..400000000 (0 = no bound)");
 }
 
 void MilestoneIndex::build(const std::vector<Point2>& points, double bucket_size) {

@@ -41,8 +41,16 @@ struct PlannerConfig {
   /// Queries are bounded by work (`grid_search_cells`), so outcomes do not depend on load.
   double query_time_limit{0.5};
   /// Cells the grid fallback search may expand in one query before it gives up (status
-  /// Timeout): the work bound of a query, ~0.1-0.3 us per cell.
-  int grid_search_cells{400'000};
+  /// Timeout), ~0.1-0.3 us per cell. 0 (the default) = no bound: the fallback is then complete,
+  /// i.e. a route is found whenever start and goal lie in one free region (a search over that
+  /// region ends at the goal), so "no route" means no corridor of the clearance exists.
+  int grid_search_cells{0};
+  /// [m] Routes are moved away from walls up to this clearance where there is room, and their
+  /// corners rounded (an elastic band that never leaves the valid cells; docs/maps.md "Route
+  /// smoothing"). 0 (or anything <= required_clearance()) keeps the shortest route.
+  double preferred_clearance{0.0};
+  /// Most waypoints a route may have (the smoothed route is thinned to fit).
+  int max_waypoints{200};
   unsigned seed{1};  ///< roadmap sampling and route shortening seed (same seed, same routes)
 
   /// robot_radius + z_safe + margin [m].

@@ -16,6 +16,7 @@
 
 #include "maps/grid_route.hpp"
 #include "maps/roadmap_impl.hpp"
+#include "maps/route_smoothing.hpp"
 
 namespace safenav::maps {
 namespace {
@@ -330,7 +331,11 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
     // A start or goal that sees none of its nearest milestones (a pocket behind shelves) is
     // linked by a short grid search to the nearest milestone instead.
     std::vector<Point2> head, tail;
-    std::size_t grid_budget = static_cast<std::size_t>(config.grid_search_cells);
+    // 0 = unbounded: a search of one free region always ends (at the goal, which lies in it).
+    const std::size_t grid_cells = config.grid_search_cells > 0
+                                       ? static_cast<std::size_t>(config.grid_search_cells)
+                                       : std::numeric_limits<std::size_t>::max();
+    std::size_t grid_budget = grid_cells;
     auto grid_link_of = [&](Point2 p, std::vector<Point2>* path, Links* links) {
       std::uint32_t m = 0;
       std::size_t used = 0;
@@ -374,8 +379,7 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
     if (roadmap_missed) {
       // The same free region holds both, so a passage exists that the roadmap does not cover
       // (typically a door barely wider than the robot): search the grid instead.
-      switch (grid_route(*space, s, g, static_cast<std::size_t>(config.grid_search_cells), deadline,
-                         stop, &route)) {
+      switch (grid_route(*space, s, g, grid_cells, deadline, stop, &route)) {
         case GridRouteStatus::Found:
           route = shortcut_greedy(*space, route);
           break;
@@ -423,6 +427,10 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
       shorter_ok = space->valid_segment(shorter[i - 1], shorter[i]);
     }
     if (shorter_ok) route = std::move(shorter);
+  }
+  if (config.preferred_clearance > need) {
+    const std::size_t room = static_cast<std::size_t>(config.max_waypoints) - (escape ? 1 : 0);
+    route = smooth_route(*space, route, config.preferred_clearance, room);
   }
 
   if (escape) route.insert(route.begin(), Point2{start.x, start.y});

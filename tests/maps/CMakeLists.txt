@@ -14,3 +14,10 @@ target_link_libraries(test_maps PRIVATE safenav_maps ${OpenCV_LIBS} GTest::gtest
                       Threads::Threads)
 target_include_directories(test_maps SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 gtest_discover_tests(test_maps PROPERTIES LABELS "maps" DISCOVERY_TIMEOUT 60)
+
+# Issue #15: routes exactly when the clearance field's connected components (OpenCV, the oracle)
+# join start and goal, on every test map and on rooms with doors 0.1 m wider than needed.
+add_executable(test_route_oracle test_route_oracle.cpp)
+target_link_libraries(test_route_oracle PRIVATE safenav_maps ${OpenCV_LIBS} GTest::gtest_main)
+target_include_directories(test_route_oracle SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+gtest_discover_tests(test_route_oracle PROPERTIES LABELS "maps" DISCOVERY_TIMEOUT 60 TIMEOUT 600)

@@ -329,12 +329,12 @@ TEST(RoadmapPlanner, ConfigErrorsNameTheField) {
   c.robot_radius = NAN;
   EXPECT_THROW(RoadmapPlanner(map, c), std::invalid_argument);
   c = test_config();
-  c.grid_search_cells = 0;
+  c.grid_search_cells = -1;  // 0 means "no bound" (the complete fallback)
   try {
     RoadmapPlanner p(map, c);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("grid_search_cells = 0 cells is invalid"));
+    EXPECT_THAT(e.what(), HasSubstr("grid_search_cells = -1 cells is invalid"));
   }
 }
 
