@@ -74,6 +74,8 @@ struct Navigator::Impl {
   bool control_fault_reported{false};
   double last_control_fault{-1e300};  ///< [s] last cycle the controller braked on a fault
   StallRecovery recovery;
+  bool has_carrot{false};
+  Pose2 target;  ///< the controller's target in the last driving step
 };
 
 Navigator::Navigator(const ServerParams& params, NavigatorConfig config)
@@ -120,6 +122,8 @@ NavDiagnostics Navigator::diagnostics() const {
   d.recovery = impl_->recovery.phase();
   d.recoveries = recoveries_;
   d.recovery_heading = impl_->recovery.heading(pose_);
+  d.has_carrot = impl_->has_carrot;
+  d.target = impl_->target;
   return d;
 }
 
@@ -373,6 +377,16 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     in.velocity = base.velocity;
     in.goal = route.target();
     in.final_goal = route.final_target();
+    impl_->has_carrot = false;
+    if (!in.final_goal && config_.carrot_lookahead > 0.0 &&
+        route.carrot(pose_, config_.carrot_lookahead, &in.goal)) {
+      impl_->has_carrot = true;
+    } else if (config_.carrot_lookahead > 0.0) {
+      // Less than the look-ahead left: the goal pose itself (its slow-down zone and heading).
+      in.goal = route.at(route.count() - 1);
+      in.final_goal = true;
+    }
+    impl_->target = in.goal;
     in.obstacles = impl_->obstacles;
     const bool turning = recovery.turning();
     if (turning) {
@@ -422,7 +436,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
                                   : "recovery %d: facing the new route: resuming",
              recovery.attempts());
       }
-    } else if (out.status == controller::ControlStatus::GoalReached && route.final_target()) {
+    } else if (out.status == controller::ControlStatus::GoalReached && in.final_goal) {
       command = {};
       finish_goal(GoalResult::Reached, t, "");
     } else if (out.aligning) {

@@ -28,6 +28,12 @@ struct NavigatorConfig {
   /// Stall recovery (re-plan from here, turn in place toward the route, resume); its
   /// max_attempts consecutive recoveries at one place, then the goal fails.
   RecoveryConfig recovery{};
+  /// [m] If > 0, the controller's target is the point this far along the route ahead of the
+  /// robot (a carrot on the route, not stopping at corners sharper than 0.6 rad), and the final
+  /// pose once less than this is left. 0 (default): the next waypoint, as before issue #15.
+  /// Off by default because it measured worse with today's controller: 20 of 33 arrival pairs
+  /// reached at 1.2 m against 27 of 33 without (tuning seeds; docs/benchmarks.md "Arrival").
+  double carrot_lookahead{0.0};
 };
 
 /// What the controller and route follower did in the last step (for traces and diagnosis).
@@ -39,6 +45,8 @@ struct NavDiagnostics {
   RecoveryPhase recovery{RecoveryPhase::Idle};  ///< stall recovery in progress, if any
   int recoveries{0};                            ///< recoveries of the current goal so far
   double recovery_heading{0.0};  ///< [rad] map-frame heading the recovery turns to (Rotating)
+  bool has_carrot{false};        ///< the controller's target was a look-ahead point
+  Pose2 target;                  ///< the controller's target in the last step (map frame)
 };
 
 class Navigator {

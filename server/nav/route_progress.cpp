@@ -7,6 +7,8 @@
 namespace safenav::server {
 namespace {
 double distance(double ax, double ay, double bx, double by) { return std::hypot(bx - ax, by - ay); }
+// [rad] The carrot does not go round a corner sharper than this (from the leg being driven).
+constexpr double kCarrotMaxTurn = 0.6;
 }  // namespace
 
 void RouteProgress::reset(const Pose2* waypoints, int count, const Pose2& pose, double t,
@@ -60,6 +62,50 @@ double RouteProgress::remaining(const Pose2& pose) const {
     d += distance(a.x, a.y, b.x, b.y);
   }
   return d;
+}
+
+bool RouteProgress::carrot(const Pose2& pose, double lookahead, Pose2* out) const {
+  if (count_ < 2 || !(lookahead > 0.0)) return false;
+  if (index_ == 0) {  // not yet at the route's first point (an escape step away): go there
+    *out = route_[0];
+    return true;
+  }
+  // Projection onto the leg being driven, index_-1 -> index_.
+  const int seg = index_ - 1;
+  double u = 0.0;
+  {
+    const Pose2& a = route_[static_cast<std::size_t>(seg)];
+    const Pose2& b = route_[static_cast<std::size_t>(seg + 1)];
+    const double dx = b.x - a.x, dy = b.y - a.y, l2 = dx * dx + dy * dy;
+    u = l2 > 0.0 ? std::clamp(((pose.x - a.x) * dx + (pose.y - a.y) * dy) / l2, 0.0, 1.0) : 1.0;
+  }
+  // Walk `lookahead` along the route from there, but not around a corner: the carrot stops at
+  // the vertex where the route has turned by more than kCarrotMaxTurn from the leg being
+  // driven (pure pursuit would otherwise aim across the inside of the corner, at a door post).
+  const Pose2& a0 = route_[static_cast<std::size_t>(seg)];
+  const Pose2& b0 = route_[static_cast<std::size_t>(seg + 1)];
+  const double heading0 = std::atan2(b0.y - a0.y, b0.x - a0.x);
+  double left = lookahead;
+  for (int i = seg; i + 1 < count_; ++i, u = 0.0) {
+    const Pose2& a = route_[static_cast<std::size_t>(i)];
+    const Pose2& b = route_[static_cast<std::size_t>(i + 1)];
+    const double length = distance(a.x, a.y, b.x, b.y);
+    if (length <= 0.0) continue;
+    const double heading = std::atan2(b.y - a.y, b.x - a.x);
+    if (i > seg && std::abs(std::remainder(heading - heading0, 2.0 * M_PI)) > kCarrotMaxTurn) {
+      const Pose2& before = route_[static_cast<std::size_t>(i - 1)];
+      *out = {a.x, a.y, std::atan2(a.y - before.y, a.x - before.x)};
+      return true;
+    }
+    const double rest = (1.0 - u) * length;
+    if (rest >= left) {
+      const double v = u + left / length;
+      *out = {a.x + v * (b.x - a.x), a.y + v * (b.y - a.y), heading};
+      return true;
+    }
+    left -= rest;
+  }
+  return false;
 }
 
 bool RouteProgress::stuck(const Pose2& pose, double t, double min_progress, double timeout) {

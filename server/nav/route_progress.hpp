@@ -40,6 +40,11 @@ class RouteProgress {
   const Pose2& at(int i) const { return route_[static_cast<std::size_t>(i)]; }
   /// Distance [m] still to drive along the route from `pose`.
   double remaining(const Pose2& pose) const;
+  /// The look-ahead target: the point `lookahead` [m] along the route beyond the robot's
+  /// projection onto the leg it is driving (or the one before), heading along the route
+  /// there. Returns false (and leaves *out alone) when less than `lookahead` of the route is
+  /// left: then the final pose is the target.
+  bool carrot(const Pose2& pose, double lookahead, Pose2* out) const;
 
  private:
   std::array<Pose2, kMaxTelemetryRoute> route_{};

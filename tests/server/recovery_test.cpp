@@ -66,6 +66,31 @@ TEST(RouteProgress, SplittingNeverDropsAnOriginalWaypointAtCapacity) {
 
 // --- the state machine alone ---
 
+TEST(RouteProgress, TheCarrotRunsAheadOnTheRouteButNotRoundASharpCorner) {
+  const std::vector<Pose2> route{{0, 0, 0}, {10, 0, 0}, {10, 10, 0}};
+  RouteProgress p;
+  p.reset(route.data(), 3, {0, 0, 0}, 0.0);
+  const Pose2 robot{2.0, 0.3, 0.0};
+  p.update({0.1, 0.0, 0.0}, 0.5);  // the route's first point (the start) is passed at once
+  p.update(robot, 0.5);
+  ASSERT_EQ(p.index(), 1);
+  Pose2 c;
+  ASSERT_TRUE(p.carrot(robot, 1.2, &c));  // projection (2, 0) + 1.2 m along the leg
+  EXPECT_NEAR(c.x, 3.2, 1e-12);
+  EXPECT_NEAR(c.y, 0.0, 1e-12);
+  EXPECT_NEAR(c.yaw, 0.0, 1e-12);
+  // 0.6 m before a 90 degree corner: the carrot waits at the corner instead of cutting it.
+  ASSERT_TRUE(p.carrot({9.4, 0.1, 0.0}, 1.2, &c));
+  EXPECT_NEAR(c.x, 10.0, 1e-12);
+  EXPECT_NEAR(c.y, 0.0, 1e-12);
+  // Past the corner (index moved on), less than the look-ahead left: no carrot, the goal.
+  const Pose2 late{10.1, 9.5, 1.57};
+  p.update({10.0, 0.2, 1.57}, 0.5);
+  p.update(late, 0.5);
+  ASSERT_EQ(p.index(), 2);
+  EXPECT_FALSE(p.carrot(late, 1.2, &c));
+}
+
 TEST(StallRecovery, StallStartsAReplanAndTheRouteSetsTheTurnHeading) {
   StallRecovery rec;
   const Pose2 here{2.0, 1.0, 0.0};
