@@ -215,14 +215,19 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   sim.seed = options.seed;
   hardware::sim::SimulatedWorld world(map, sim);
   // One clearance field for the start pose, the true-clearance record and every roadmap.
-  const auto field = std::make_shared<const maps::ClearanceMap>(map);
+  const auto field =
+      options.clearance ? options.clearance : std::make_shared<const maps::ClearanceMap>(map);
   const maps::ClearanceMap& clearance = *field;
   world.set_pose(mission.initial_pose.value_or(most_open_pose(clearance)));
 
-  auto planner = std::make_unique<maps::RoadmapPlanner>(
-      field, planner_config(params, options.seed, clearance));
+  std::shared_ptr<const maps::RoadmapPlanner> planner =
+      options.planner ? options.planner
+                      : std::make_shared<const maps::RoadmapPlanner>(
+                            field, planner_config(params, options.seed, clearance));
   NavigatorConfig nav_config;
   nav_config.laser_mount = options.laser_mount;
+  if (std::isfinite(options.carrot_lookahead))
+    nav_config.carrot_lookahead = options.carrot_lookahead;
   Navigator nav(params, nav_config);
   auto frame = std::make_unique<TelemetryFrame>();
   auto outcome = std::make_unique<PlanOutcome>();
@@ -276,7 +281,7 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
         break;
       }
       if (roadmap_affected(params, next)) {
-        planner = std::make_unique<maps::RoadmapPlanner>(
+        planner = std::make_shared<const maps::RoadmapPlanner>(
             field, planner_config(next, options.seed, clearance));
       }
       params = next;

@@ -3,7 +3,9 @@
 // and the offline runner that steps the Navigator and a SimulatedWorld as fast as the CPU
 // allows, producing the per-goal report (reached, time, path length, clearance, violations).
 
+#include <cmath>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -12,6 +14,11 @@
 #include "controller/pose.hpp"
 #include "maps/occupancy_map.hpp"
 #include "server/params/server_params.hpp"
+
+namespace safenav::maps {
+class ClearanceMap;
+class RoadmapPlanner;
+}  // namespace safenav::maps
 
 namespace safenav::server {
 
@@ -110,6 +117,13 @@ struct OfflineOptions {
   std::string laser_model{"UTM-30LX"};
   Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};
   bool record_trace{false};  ///< fill MissionReport::trace (allocates per cycle)
+  /// Many runs on one map (the arrival benchmark): the clearance field of `map` and a roadmap
+  /// built over it for `params` and `seed` (planner_config), shared instead of built per run.
+  /// Null: built here. A params step that changes the route clearance still builds a new one.
+  std::shared_ptr<const maps::ClearanceMap> clearance;
+  std::shared_ptr<const maps::RoadmapPlanner> planner;
+  /// [m] NavigatorConfig::carrot_lookahead; NaN: the Navigator's default.
+  double carrot_lookahead{NAN};
 };
 
 /// Runs the mission on `map` in simulated time.

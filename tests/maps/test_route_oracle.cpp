@@ -33,6 +33,8 @@ PlannerConfig server_config(int milestones) {
   c.margin = 0.07;
   c.milestones = milestones;
   c.query_time_limit = 60.0;  // a safety net only; the searches are bounded by the map
+  c.preferred_clearance =
+      1.22;  // the server's smoothing (planner_worker.cpp): routes checked smoothed
   return c;
 }
 
