@@ -14,11 +14,13 @@
 #include <chrono>
 #include <ctime>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "bench/arrival/building_maps.hpp"
 #include "maps/clearance_map.hpp"
 #include "maps/laser_simulator.hpp"
 #include "maps/occupancy_map.hpp"
@@ -340,6 +342,64 @@ void BM_Scan1081Willow(benchmark::State& state) {
                                            "maps/willow_garage_2010/willow-2010-02-18-0.10.yaml"));
 }
 BENCHMARK(BM_Scan1081Willow)->Unit(benchmark::kMicrosecond);
+
+/// Issue #15: the server's route settings (robot 0.4 + z_safe 0.3 + margin 0.07 = 0.77 m, routes
+/// smoothed up to 1.22 m, 3000 milestones as the density cap gives on a 200 m floor) on a
+/// generated floor of 20 m rooms with 1.5-2.0 m doors, shelves and an unknown band
+/// (bench/arrival/building_maps.hpp, seed 101: a reporting seed).
+PlannerConfig server_route_config() {
+  PlannerConfig c;
+  c.robot_radius = 0.40;
+  c.z_safe = 0.30;
+  c.margin = 0.07;
+  c.milestones = 3000;
+  c.preferred_clearance = 1.22;
+  c.query_time_limit = 60.0;
+  return c;
+}
+
+std::shared_ptr<const ClearanceMap> floor_clearance(int side) {
+  static std::map<int, std::shared_ptr<const ClearanceMap>> cache;
+  auto& c = cache[side];
+  if (!c) c = std::make_shared<const ClearanceMap>(arrival::floor_map(101, side).map);
+  return c;
+}
+
+/// Roadmap ready (free space, OMPL build, repair, compaction) on the generated 200 m floor.
+void BM_RoadmapReadyFloor(benchmark::State& state) {
+  const auto clearance = floor_clearance(static_cast<int>(state.range(0)));
+  BuildReport report;
+  for (auto _ : state) {
+    const RoadmapPlanner planner(clearance, server_route_config());
+    report = planner.build_report();
+  }
+  state.counters["milestones"] = static_cast<double>(report.milestones);
+  state.counters["split_regions"] = static_cast<double>(report.split_regions);
+}
+BENCHMARK(BM_RoadmapReadyFloor)
+    ->Arg(4000)
+    ->Arg(10000)
+    ->ArgName("side")
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+/// Route queries (smoothing included) over 1000 random valid pairs of the generated floor:
+/// median / p99 / max, the share answered, and how many needed the complete grid search.
+void BM_RouteFloor(benchmark::State& state) {
+  const auto clearance = floor_clearance(static_cast<int>(state.range(0)));
+  const RoadmapPlanner planner(clearance, server_route_config());
+  query_latency(state, planner, clearance->frame());
+}
+BENCHMARK(BM_RouteFloor)
+    ->Arg(4000)
+    ->ArgName("side")
+    ->Iterations(1000)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RouteFloor)
+    ->Arg(10000)
+    ->ArgName("side")
+    ->Iterations(100)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace safenav::maps
