@@ -189,6 +189,9 @@ TEST(RouteOracle, DoorsATenthWiderThanTheRouteNeedsAreFound) {
   // 4 x 4 rooms of 8 m; doors need + 0.1 m; the last wall's doors need - 0.1 m (closed).
   const auto field = std::make_shared<const ClearanceMap>(rooms(4, 8.0, need + 0.1, need - 0.1, 3));
   check_map(field, config, 60, "rooms with doors of need + 0.1 m");
+  // One milestone: the start's and goal's grid links (BFS to it) and, in the closed room that
+  // holds none, the whole-region grid search carry the routes; none may give up.
+  check_map(field, server_config(1), 30, "rooms, 1 milestone");
 }
 
 TEST(RouteOracle, AHundredMetreFloorOfNarrowDoors) {
