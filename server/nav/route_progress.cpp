@@ -159,29 +159,15 @@ void StallRecovery::reset() {
   attempts_ = 0;
   have_stall_ = false;
   timed_out_ = false;
-  spot_count_ = 0;
 }
 
 bool StallRecovery::begin(const Pose2& pose, double t) {
   (void)t;
-  // The same deadlock again if it is near any place this goal already stalled at (not only the
-  // last one): the count continues there. A stall far from all of them is a new obstacle.
-  int spot = -1;
-  for (int i = 0; i < spot_count_; ++i) {
-    const Pose2& p = spots_[static_cast<std::size_t>(i)];
-    if (distance(pose.x, pose.y, p.x, p.y) <= config_.reset_distance) {
-      spot = i;
-      break;
-    }
+  // A stall far from the previous one is a new obstacle, not the same deadlock again.
+  if (have_stall_ &&
+      distance(pose.x, pose.y, stall_pose_.x, stall_pose_.y) > config_.reset_distance) {
+    attempts_ = 0;
   }
-  if (spot < 0 && spot_count_ < kSpots) {
-    spot = spot_count_++;
-    spots_[static_cast<std::size_t>(spot)] = pose;
-    spot_attempts_[static_cast<std::size_t>(spot)] = 0;
-  }
-  attempts_ = spot >= 0 ? spot_attempts_[static_cast<std::size_t>(spot)] : config_.max_attempts;
-  if (spot >= 0 && attempts_ < config_.max_attempts)
-    ++spot_attempts_[static_cast<std::size_t>(spot)];
   have_stall_ = true;
   stall_pose_ = pose;
   if (attempts_ >= config_.max_attempts) {

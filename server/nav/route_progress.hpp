@@ -98,8 +98,6 @@ class StallRecovery {
     return phase_ == RecoveryPhase::Rotating ? heading_ : pose.yaw;
   }
   int attempts() const { return attempts_; }
-  /// Places this goal has stalled at so far (each within reset_distance of its first stall).
-  int stall_places() const { return spot_count_; }
   int max_attempts() const { return config_.max_attempts; }
   bool timed_out() const { return timed_out_; }
 
@@ -109,13 +107,6 @@ class StallRecovery {
   int attempts_{0};
   bool have_stall_{false};
   Pose2 stall_pose_;
-  /// Every place this goal stalled at (up to kSpots) and the recoveries tried there: a robot
-  /// that alternates between two stall places more than reset_distance apart (a door and the
-  /// corridor beyond it) used to restart its count at each and loop until the goal timed out.
-  static constexpr int kSpots = 16;
-  std::array<Pose2, kSpots> spots_{};
-  std::array<int, kSpots> spot_attempts_{};
-  int spot_count_{0};
   double heading_{0.0};
   double turn_start_{0.0};
   bool timed_out_{false};
