@@ -23,5 +23,6 @@ target_compile_definitions(safenav-arrival PRIVATE
 # robustness work lands: see docs/benchmarks.md "Arrival").
 add_test(NAME arrival.subset
          COMMAND safenav-arrival --families real,office,hall --seeds 101 --pairs 3
-                 --only "nav2_depot|aws_small_house|office|hall" --min-reached 60)
+                 --only "nav2_depot|aws_small_house|office|hall" --min-reached 60
+                 --smooth 1.22)
 set_tests_properties(arrival.subset PROPERTIES LABELS "server;integration" TIMEOUT 300)

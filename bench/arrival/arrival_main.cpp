@@ -50,7 +50,7 @@ struct Options {
   std::string only;            // run only maps whose name contains one of a|b|c
   fs::path json;               // per-run records
   std::string params_json;     // parameter overrides, e.g. {"route_margin": 0.1}
-  bool smooth{true};           // --no-smooth: the planner's shortest routes (A/B)
+  double smooth{0.0};          // [m] --smooth M: route smoothing up to M (0: server default)
   double carrot{NAN};          // [m] carrot look-ahead (NaN: the Navigator's default)
   fs::path draw_dir;           // failed runs drawn here (map, routes, trajectory)
   bool verbose{false};
@@ -61,7 +61,7 @@ struct Options {
                "%s\nusage: safenav-arrival [--maps-dir D] [--families real,office,hall,floor] "
                "[--seeds 101,102,103] [--pairs N] [--floor-pairs N] [--floor-side CELLS] "
                "[--sim-seed S] [--only NAME] [--json FILE] [--params JSON] [--min-reached PCT] "
-               "[--carrot M] [--no-smooth] [--draw-failures DIR] "
+               "[--carrot M] [--smooth M] [--draw-failures DIR] "
                "[--verbose]\n",
                why);
   std::exit(2);
@@ -106,8 +106,8 @@ Options parse(int argc, char** argv) {
       o.params_json = value();
     else if (a == "--min-reached")
       o.min_reached = std::stod(value());
-    else if (a == "--no-smooth")
-      o.smooth = false;
+    else if (a == "--smooth")
+      o.smooth = std::stod(value());
     else if (a == "--carrot")
       o.carrot = std::stod(value());
     else if (a == "--draw-failures")
@@ -172,7 +172,6 @@ MapResult run_map(const std::string& name, const std::string& family, const maps
   const auto drawn = arrival::draw_pairs(oracle, pairs, o.end_clearance, o.min_distance, pair_seed);
   const auto t0 = std::chrono::steady_clock::now();
   maps::PlannerConfig config = server::planner_config(params, o.sim_seed, *field);
-  if (!o.smooth) config.preferred_clearance = 0.0;
   const auto planner = std::make_shared<const maps::RoadmapPlanner>(field, config);
   out.roadmap_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double v_max = params.controller.max_speed;
@@ -300,6 +299,7 @@ int main(int argc, char** argv) {
     if (!update.ok) usage(("--params refused: " + update.message).c_str());
     params = next;
   }
+  if (o.smooth > 0.0) params.planner.preferred_clearance = o.smooth;
   const double v_max = params.controller.max_speed;
   std::vector<MapResult> results;
   const auto keep = [&](const std::string& name) {  // --only a|b|c: any of the substrings

@@ -22,12 +22,8 @@ maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed) {
   // not forced into avoidance (z2) along every wall of the route.
   config.margin = params.controller.safety_margin + params.planner.route_margin;
   config.milestones = params.planner.milestones;
-  // Routes keep away from walls, where there is room, by as much as the controller needs to
-  // stay out of its avoidance mode (z2 starts at barrier value avoid_enter_clearance), plus
-  // 0.1 m: then the barriers act on what the map does not hold (docs/maps.md "Route smoothing").
-  config.preferred_clearance = params.controller.robot_radius + params.controller.point_radius +
-                               params.controller.z_safe + params.controller.avoid_enter_clearance +
-                               0.1;
+  // Smoothed routes keep away from walls where there is room (docs/maps.md "Route smoothing").
+  config.preferred_clearance = params.planner.preferred_clearance;
   config.max_waypoints = kMaxTelemetryRoute;  // what a route message and the follower hold
   config.build_time_limit = params.planner.build_time_limit;
   config.query_time_limit = params.planner.plan_timeout;

@@ -19,6 +19,11 @@ struct PlannerParams {
       4.0};                      ///< [1/m^2] milestones per m^2 of free space keeping the clearance
   double build_time_limit{5.0};  ///< [s] roadmap construction budget
   double plan_timeout{2.0};      ///< [s] one route query budget
+  /// [m] Route smoothing: routes kept away from walls up to this clearance where there is room
+  /// (maps::PlannerConfig::preferred_clearance). 0 = off, the default: on (1.22 m) it reached
+  /// more arrival-benchmark goals but turned depot_long seeds 2 and 18 into stalls
+  /// (docs/benchmarks.md "Arrival"). Not in the live parameter table yet.
+  double preferred_clearance{0.0};
 };
 
 /// One field of PlannerParams (same shape as controller::ParamField).
