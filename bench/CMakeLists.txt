@@ -7,6 +7,6 @@ add_compile_definitions(SAFENAV_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                         SAFENAV_QPB_FIXTURE_DIR="${CMAKE_BINARY_DIR}/tests/controller/qp_bench")
 
 # Each area lists its benchmark programs in bench/<area>.cmake.
-foreach(area controller maps localization hardware server)
+foreach(area controller maps localization hardware server arrival)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${area}.cmake OPTIONAL)
 endforeach()

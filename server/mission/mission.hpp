@@ -3,7 +3,9 @@
 // and the offline runner that steps the Navigator and a SimulatedWorld as fast as the CPU
 // allows, producing the per-goal report (reached, time, path length, clearance, violations).
 
+#include <cmath>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -16,6 +18,10 @@
 namespace safenav::recording {
 class Recorder;
 }
+namespace safenav::maps {
+class ClearanceMap;
+class RoadmapPlanner;
+}  // namespace safenav::maps
 
 namespace safenav::server {
 
@@ -126,6 +132,13 @@ struct OfflineOptions {
   /// steps), time stamped `record_epoch_ns` + simulated time. Null = none.
   recording::Recorder* recorder{nullptr};
   std::uint64_t record_epoch_ns{0};
+  /// Many runs on one map (the arrival benchmark): the clearance field of `map` and a roadmap
+  /// built over it for `params` and `seed` (planner_config), shared instead of built per run.
+  /// Null: built here. A params step that changes the route clearance still builds a new one.
+  std::shared_ptr<const maps::ClearanceMap> clearance;
+  std::shared_ptr<const maps::RoadmapPlanner> planner;
+  /// [m] NavigatorConfig::carrot_lookahead; NaN: the Navigator's default.
+  double carrot_lookahead{NAN};
 };
 
 /// Runs the mission on `map` in simulated time.

@@ -22,6 +22,9 @@ maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed) {
   // not forced into avoidance (z2) along every wall of the route.
   config.margin = params.controller.safety_margin + params.planner.route_margin;
   config.milestones = params.planner.milestones;
+  // Smoothed routes keep away from walls where there is room (docs/maps.md "Route smoothing").
+  config.preferred_clearance = params.planner.preferred_clearance;
+  config.max_waypoints = kMaxTelemetryRoute;  // what a route message and the follower hold
   config.build_time_limit = params.planner.build_time_limit;
   config.query_time_limit = params.planner.plan_timeout;
   config.seed = seed;

@@ -19,3 +19,10 @@ gtest_discover_tests(test_maps PROPERTIES LABELS "maps" DISCOVERY_TIMEOUT 60)
 add_test(NAME maps.test_data_checksums
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_test_data.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(maps.test_data_checksums PROPERTIES LABELS maps)
+
+# Issue #15: routes exactly when the clearance field's connected components (OpenCV, the oracle)
+# join start and goal, on every test map and on rooms with doors 0.1 m wider than needed.
+add_executable(test_route_oracle test_route_oracle.cpp)
+target_link_libraries(test_route_oracle PRIVATE safenav_maps ${OpenCV_LIBS} GTest::gtest_main)
+target_include_directories(test_route_oracle SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+gtest_discover_tests(test_route_oracle PROPERTIES LABELS "maps" DISCOVERY_TIMEOUT 60 TIMEOUT 600)
