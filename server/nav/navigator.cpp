@@ -427,7 +427,8 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
       finish_goal(GoalResult::Reached, t, "");
     } else if (out.aligning) {
       route.hold(pose_, t);
-    } else if (route.stuck(pose_, t, cp.stuck_min_progress, cp.stuck_timeout)) {
+    } else if (route.stuck(pose_, t, cp.stuck_min_progress, cp.stuck_timeout,
+                                   cp.goal_position_tolerance)) {
       command = {};
       if (recovery.begin(pose_, t)) {
         ++recoveries_;

@@ -62,9 +62,14 @@ double RouteProgress::remaining(const Pose2& pose) const {
   return d;
 }
 
-bool RouteProgress::stuck(const Pose2& pose, double t, double min_progress, double timeout) {
+bool RouteProgress::stuck(const Pose2& pose, double t, double min_progress, double timeout,
+                          double arrival) {
   const double r = remaining(pose);
-  if (best_remaining_ - r >= min_progress) {
+  // [m] Floor of the progress asked for near the goal: below it, odometry noise would count.
+  constexpr double kMinNearGoalProgress = 0.002;
+  const double wanted =
+      std::min(min_progress, std::max(kMinNearGoalProgress, 0.5 * (best_remaining_ - arrival)));
+  if (best_remaining_ - r >= wanted) {
     best_remaining_ = r;
     progress_time_ = t;
   }

@@ -29,7 +29,11 @@ class RouteProgress {
   /// Advances the target for the robot at `pose`; returns the target index.
   int update(const Pose2& pose, double pass_radius);
   /// Notes progress at time t; true when no progress of `min_progress` [m] for `timeout` [s].
-  bool stuck(const Pose2& pose, double t, double min_progress, double timeout);
+  /// Within reach of the goal the progress asked for is at most half of what is left to the
+  /// `arrival` radius [m]: the final approach slows as v <= k3 r, and its last centimetres
+  /// are not a stall (issue 19, D5).
+  bool stuck(const Pose2& pose, double t, double min_progress, double timeout,
+             double arrival = 0.0);
   /// Restarts the stuck timer (e.g. while turning in place at the goal, or paused).
   void hold(const Pose2& pose, double t);
 

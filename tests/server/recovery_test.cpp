@@ -395,5 +395,63 @@ TEST(NavigatorRecovery, BlockedBaseExhaustsTheRecoveriesAndTheGoalFailsClearly) 
   EXPECT_GT(t, 3 * 16.0);
 }
 
+// D5 (issue 19): the final approach slows as v <= k3 r, and with a goal heading away from the
+// approach direction the polar law curves in at 5-50 mm/s: the last 0.1 m before the arrival
+// radius then takes longer than stuck_timeout. The progress watch must not call that a stall:
+// free-space goals at several headings and distances are reached with no recovery.
+TEST(NavigatorRecovery, TheSlowFinalApproachIsNotAStall) {
+  ServerParams params;
+  NavigatorConfig config;
+  constexpr Segment kFarWall[] = {{8.0, -5.0, 8.0, 5.0}};  // the laser sees something
+  int cases = 0;
+  for (const double yaw : {0.0, 2.0, 2.5, 3.0}) {
+    for (const double x : {1.5, 2.0, 2.03, 2.06, 2.5}) {
+      Navigator nav(params, config);
+      TelemetryFrame frame;
+      Pose2 pose{0.0, 0.0, 0.0};
+      Twist2 vel{};
+      double t = 0.0;
+      std::uint64_t seq = 1;
+      std::string events;
+      auto cycle = [&] {
+        t += kDt;
+        const auto scan = scan_of(kFarWall, pose, config.laser_mount, t, seq++);
+        const Twist2 cmd = nav.step(t, base_at(pose, t, vel), &scan, &frame);
+        vel = cmd;
+        pose.x += kDt * vel.v * std::cos(pose.yaw);
+        pose.y += kDt * vel.v * std::sin(pose.yaw);
+        pose.yaw = wrap_angle(pose.yaw + kDt * vel.omega);
+        PlanRequest again;
+        if (nav.take_plan_request(&again)) {
+          PlanOutcome a;
+          a.id = again.id;
+          a.status = PlanOutcomeStatus::Ok;
+          a.count = 2;
+          a.waypoints[0] = again.start;
+          a.waypoints[1] = again.goal;
+          nav.on_plan_outcome(a, t);
+        }
+        events += drain(nav);
+      };
+      cycle();
+      NavCommand goal;
+      goal.op = NavOp::Goal;
+      goal.pose = {x, 0.0, yaw};
+      nav.handle(goal, t);
+      for (int i = 0; i < static_cast<int>(90.0 / kDt) && nav.state() != NavState::Reached; ++i)
+        cycle();
+      const std::string where = "goal (" + std::to_string(x) + ", 0, " + std::to_string(yaw) + ")";
+      EXPECT_EQ(nav.state(), NavState::Reached) << where << "\n" << events;
+      EXPECT_THAT(events, ::testing::Not(HasSubstr("no progress"))) << where;
+      ASSERT_EQ(nav.goal_records().size(), 1u);
+      EXPECT_EQ(nav.goal_records()[0].recoveries, 0) << where;
+      EXPECT_LE(std::hypot(pose.x - x, pose.y), params.controller.goal_position_tolerance + 1e-3)
+          << where;
+      ++cases;
+    }
+  }
+  EXPECT_EQ(cases, 20);
+}
+
 }  // namespace
 }  // namespace safenav::server
