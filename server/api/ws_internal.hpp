@@ -87,6 +87,10 @@ struct WsServer::Impl {
   lws_retry_bo_t keepalive{};            ///< WebSocket ping policy (dead-client detection)
   std::vector<WsSession*> sessions;
   std::uint64_t next_session{1};
+  /// The newest broadcast events (serialised), oldest first: a client that connects (or signs
+  /// in) gets them as one "events" message, so a reload still shows why the robot paused.
+  std::deque<std::string> event_history;
+  static constexpr std::size_t kEventHistory = 200;
 
   std::uint64_t telemetry_seen{0};
   std::unique_ptr<TelemetryFrame> frame{std::make_unique<TelemetryFrame>()};
@@ -107,6 +111,8 @@ struct WsServer::Impl {
   /// Queues a text message for one session and asks for a writable callback.
   void send(WsSession* s, std::string message);
   void broadcast(const std::string& message);
+  /// Sends the event history to one session ({"type":"events","events":[...]}).
+  void send_event_history(WsSession* s);
   /// Broadcasts the access gate's events and expires a silent control-lease holder.
   void service_access();
   /// Appends events and (at most every kRunLogStatePeriod) a state summary to the run log.

@@ -223,11 +223,27 @@ void WsServer::Impl::send(WsSession* s, std::string message) {
 }
 
 void WsServer::Impl::broadcast(const std::string& message) {
+  // Every broadcast "event" (navigator, planner, access gate, run log) is also kept for replay.
+  if (message.find("\"type\":\"event\"") != std::string::npos) {
+    event_history.push_back(message);
+    if (event_history.size() > kEventHistory) event_history.pop_front();
+  }
   // Events name people and places ("alice took control"): a stranger learns nothing before auth.
   for (WsSession* s : sessions) {
     if (access != nullptr && !access->may_watch(s->info)) continue;
     send(s, message);
   }
+}
+
+void WsServer::Impl::send_event_history(WsSession* s) {
+  if (access != nullptr && !access->may_watch(s->info)) return;
+  std::string m = "{\"type\":\"events\",\"events\":[";
+  for (std::size_t i = 0; i < event_history.size(); ++i) {
+    if (i > 0) m += ',';
+    m += event_history[i];
+  }
+  m += "]}";
+  send(s, std::move(m));
 }
 
 void WsServer::Impl::on_wake() {

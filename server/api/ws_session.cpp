@@ -57,6 +57,7 @@ void handle_message(WsServer::Impl& im, WsSession* s, const std::string& text) {
     reply.result = {{"rate_hz", cmd.rate_hz}};
   }
   im.send(s, reply_message(cmd, reply).dump());
+  if (reply.ok && cmd.op == Op::Auth) im.send_event_history(s);
   im.service_access();
 }
 
@@ -187,6 +188,7 @@ int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
         hello.erase("control");
       }
       im->send(s, hello.dump());
+      im->send_event_history(s);
       return 0;
     }
 

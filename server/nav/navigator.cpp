@@ -499,7 +499,18 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   const bool active = goal_count_ > 0 &&
                       goals_[static_cast<std::size_t>(mission_index_)].result == GoalResult::Active;
   f.has_goal = active;
-  if (active) f.goal = goals_[static_cast<std::size_t>(mission_index_)].goal;
+  if (active) {
+    const GoalRecord& g = goals_[static_cast<std::size_t>(mission_index_)];
+    f.goal = g.goal;
+    const RouteProgress& route = impl_->route;
+    f.remaining = route.count() > 0 ? route.remaining(pose_)
+                                    : std::hypot(g.goal.x - pose_.x, g.goal.y - pose_.y);
+    f.goal_elapsed = t - g.t_start;
+    f.recoveries = recoveries_;
+    f.route_index = route.index();
+    f.route_targets = route.count();
+    f.recovery_phase = to_string(impl_->recovery.phase());
+  }
   f.route_count = route_count_;
   std::copy(route_.begin(), route_.begin() + route_count_, f.route.begin());
   f.mission_index = mission_index_;
