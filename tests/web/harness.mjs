@@ -82,8 +82,9 @@ export async function launchBrowser() {
 }
 
 /** A page in a new browser context (fresh storage and cache) at url; errors collects console errors. */
-export async function newPage(browser, url, { width = 1280, height = 800 } = {}) {
-  const context = await browser.newContext({ viewport: { width, height } });
+export async function newPage(browser, url, { width = 1280, height = 800 } = {}, contextOptions = {}) {
+  // contextOptions: e.g. {hasTouch: true, isMobile: true} for a phone.
+  const context = await browser.newContext({ viewport: { width, height }, ...contextOptions });
   const page = await context.newPage();
   const errors = [];
   page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });

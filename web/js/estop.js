@@ -15,6 +15,7 @@ export class EstopControl {
   #releaseWhy = ''; // why this page may not release the stop ('' = it may)
   #releaseLabel = 'Release';
   #connected = false;
+  #reason = '';
   engaged = false;
 
   /** headers() gives extra HTTP headers for the fallback path (the bearer token, if signed in). */
@@ -76,6 +77,7 @@ export class EstopControl {
     this.#releaseWhy = why;
     this.#releaseLabel = label;
     this.#renderRelease();
+    if (this.engaged) this.show(this.engaged, this.#reason, this.#connected);
   }
 
   #renderRelease() {
@@ -98,12 +100,22 @@ export class EstopControl {
   /** From each state frame: banner, button states, page title. */
   show(engaged, reason, connected) {
     this.engaged = engaged;
+    this.#reason = reason;
     this.#connected = connected;
     this.#renderRelease();
     document.body.classList.toggle('estop', engaged);
     const banner = document.getElementById('estop-banner');
     banner.hidden = !engaged;
     document.getElementById('estop-reason').textContent = reason ? `— ${reason}` : '';
+    // How to get out of it, said on the banner itself: which button, and who may press it.
+    const hint = document.getElementById('estop-hint');
+    if (hint) {
+      const how = !connected ? 'not connected: release needs the server (reconnecting)'
+        : this.#releaseWhy ? `to release: the operator in control clicks “${this.#releaseLabel}” (top right) — ${this.#releaseWhy}`
+          : `to release: check the robot's surroundings, then click “${this.#releaseLabel}” (top right); Space does not release`;
+      const text = `the robot will not move until released · ${how}`;
+      if (hint.textContent !== text) hint.textContent = text;
+    }
     document.title = engaged ? '■ E-STOP · safenav' : 'safenav';
   }
 }

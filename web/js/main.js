@@ -18,6 +18,7 @@ import { ParamsPanel } from './params.js';
 import { StatusPanel } from './status_panel.js';
 import { EventLog } from './event_log.js';
 import { MissionPanel } from './mission_panel.js';
+import { NavPanel } from './nav_panel.js';
 import { EstopControl } from './estop.js';
 import { AccessState } from './access.js';
 import { ControlPanel } from './control_panel.js';
@@ -42,10 +43,12 @@ const model = {
 const view = new View();
 const stack = $('map-stack');
 const scene = new Scene(stack, view, model);
-const log = new EventLog($('log'), $('log-clear'));
+const log = new EventLog($('log'), $('log-clear'), { level: $('log-level'), filter: $('log-filter'), download: $('log-download') });
+const navPanel = new NavPanel($('nav-feedback'));
 const conn = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
 const status = new StatusPanel($('status'));
-const params = new ParamsPanel($('params'), $('params-status'), conn, (level, text) => log.add(level, text));
+const params = new ParamsPanel($('params'), $('params-status'), conn, (level, text) => log.add(level, text),
+  { search: $('params-search'), preset: $('params-preset'), apply: $('params-preset-apply'), save: $('params-preset-save') });
 const access = new AccessState();
 const estop = new EstopControl($('estop-btn'), $('release-btn'), conn, (level, text) => log.add(level, text), { headers: tokenStore.headers });
 
@@ -89,31 +92,42 @@ function command(op, fields, describe) {
   const p = conn.request(op, fields);
   p.then(() => describe && log.add('info', describe), (e) => {
     const text = `${op} refused: ${e.message}`;
-    notice('error', text);
+    // A refusal because of the emergency stop goes away with the stop (clearNotice below).
+    notice('error', text, /emergency stop/i.test(e.message) ? 'estop' : '');
     log.add('error', text);
   });
   return p;
 }
 
 const fmtPose = (p) => `(${p.x.toFixed(2)}, ${p.y.toFixed(2)}, ${((p.yaw * 180) / Math.PI).toFixed(0)}°)`;
-const missionPanel = new MissionPanel({ list: $('mission-list'), send: $('mission-send'), clear: $('mission-clear') }, model,
-  (goals) => command('mission', { goals }, `mission of ${goals.length} waypoints sent`), () => scene.invalidate('mission'));
+const missionPanel = new MissionPanel({
+  list: $('mission-list'), send: $('mission-send'), clear: $('mission-clear'), save: $('mission-save'), load: $('mission-load'),
+  file: $('mission-file'), loop: $('mission-loop'), goalForm: $('goal-form'), gx: $('goal-x'), gy: $('goal-y'), gyaw: $('goal-yaw'),
+  goalAdd: $('goal-add'), goalSend: $('goal-send'), status: $('mission-status'),
+}, model, (goals) => command('mission', { goals }, `mission of ${goals.length} waypoints sent`), () => scene.invalidate('mission'), {
+  // A typed goal goes the same way as a clicked one (refused here with the reason if not allowed).
+  sendGoal: (p) => sendPose('goal', p),
+  log: (level, text) => log.add(level, text),
+});
 
 const POSE_OP = { goal: 'goal', waypoint: 'mission', pose: 'set_initial_pose' };
+/** A pose from the map (click, drag) or the typed-goal form: goal, mission waypoint or initial pose. */
+function sendPose(kind, pose) {
+  const p = { x: pose.x, y: pose.y, yaw: pose.yaw };
+  // Refused here with the reason (nothing sent) rather than by a round trip to the server.
+  const why = access.why(POSE_OP[kind]);
+  if (why) {
+    notice('warn', `${kind === 'waypoint' ? 'mission waypoint' : kind} not set: ${why}`);
+    log.add('warn', `${kind} not sent: ${why}`);
+    return;
+  }
+  if (kind === 'waypoint') missionPanel.add(p);
+  else if (kind === 'pose') command('set_initial_pose', { pose: p }, `initial pose set to ${fmtPose(p)}`);
+  else command('goal', { pose: p }, `goal sent ${fmtPose(p)}`);
+}
+
 const input = new MapInput(inputCanvas, view, {
-  onPose: (kind, pose) => {
-    const p = { x: pose.x, y: pose.y, yaw: pose.yaw };
-    // Refused here with the reason (nothing sent) rather than by a round trip to the server.
-    const why = access.why(POSE_OP[kind]);
-    if (why) {
-      notice('warn', `${kind === 'waypoint' ? 'mission waypoint' : kind} not set: ${why}`);
-      log.add('warn', `${kind} not sent: ${why}`);
-      return;
-    }
-    if (kind === 'waypoint') missionPanel.add(p);
-    else if (kind === 'pose') command('set_initial_pose', { pose: p }, `initial pose set to ${fmtPose(p)}`);
-    else command('goal', { pose: p }, `goal sent ${fmtPose(p)}`);
-  },
+  onPose: sendPose,
   onPreview: (pose) => {
     model.preview = pose;
     scene.invalidate('preview');
@@ -139,8 +153,9 @@ for (const box of document.querySelectorAll('.layer-toggle input')) {
 }
 const followBtn = $('follow-btn');
 followBtn.addEventListener('click', () => followBtn.setAttribute('aria-pressed', String(followBtn.getAttribute('aria-pressed') !== 'true')));
-$('pause-btn').addEventListener('click', () => command('pause', {}, 'paused'));
-$('resume-btn').addEventListener('click', () => command('resume', {}, 'resumed'));
+// No log line on the ack: the navigator's own event ("paused", "resumed") is the one entry.
+$('pause-btn').addEventListener('click', () => command('pause', {}, null));
+$('resume-btn').addEventListener('click', () => command('resume', {}, null));
 $('cancel-btn').addEventListener('click', () => command('cancel', {}, 'goal cancelled'));
 window.addEventListener('keydown', (e) => {
   if (e.target instanceof HTMLInputElement || e.ctrlKey || e.metaKey || e.altKey) return;
@@ -250,9 +265,18 @@ conn.addEventListener('map', (e) => {
 
 conn.addEventListener('params', (e) => params.setValues(e.detail.values));
 conn.addEventListener('event', (e) => {
-  log.add(e.detail.level, e.detail.message);
+  log.add(e.detail.level, e.detail.message, { t: e.detail.t, source: 'server' });
+  navPanel.onEvent(e.detail.message, e.detail.t);
   // Errors (a plan that failed, a device fault) also go where the operator is looking.
   if (e.detail.level === 'error') notice('error', String(e.detail.message));
+});
+// The server's kept events, sent on connect: what happened before this page (re)loaded.
+conn.addEventListener('events', (e) => {
+  const events = Array.isArray(e.detail.events) ? e.detail.events : [];
+  log.setHistory(events);
+  navPanel.pauseReason = '';
+  for (const ev of events) navPanel.onEvent(ev.message, ev.t);
+  if (model.state) navPanel.update(model.state);
 });
 conn.addEventListener('error', (e) => {
   if (e.detail.id == null) log.add('error', `server: ${e.detail.code}: ${e.detail.message}`);
@@ -278,7 +302,10 @@ conn.addEventListener('state', (e) => {
   status.setState(s);
   missionPanel.showProgress($('mission-progress'), s);
   plots?.push(s);
+  log.setClock(s.t);
+  navPanel.update(s);
   estop.show(Boolean(s.estop?.engaged), s.estop?.reason ?? '', conn.isOpen);
+  if (!s.estop?.engaged) clearNotice('estop');
   chip('nav-chip', `nav: ${s.nav ?? '?'}`, s.nav === 'estop' || s.nav === 'failed' ? 'error' : s.nav === 'driving' || s.nav === 'planning' ? 'active' : s.nav === 'reached' ? 'ok' : 'idle');
   chip('mode-chip', `mode: ${s.mode ?? '?'}`, s.mode === 'z2' ? 'warn' : 'ok');
   if (s.nav !== lastNav && lastNav !== null) log.add(s.nav === 'failed' ? 'error' : 'info', `navigation: ${lastNav} → ${s.nav}`);
@@ -303,12 +330,12 @@ setInterval(() => {
 
 // Plots load separately so a missing uPlot costs the plots, not the map and the stop button.
 import('./plots.js').then(({ Plots }) => {
-  plots = new Plots($('plots'));
+  plots = new Plots($('plots'), { pause: $('plots-pause'), window: $('plots-window'), signals: $('plots-signals') });
 }, (e) => {
   $('plots-status').dataset.level = 'error';
   $('plots-status').textContent = `plots unavailable: could not load uPlot (${e.message})`;
 });
 
 // Handle for tests and the browser console (read-only use).
-window.safenav = { view, model, scene, mapLayer, conn, colors, access };
+window.safenav = { view, model, scene, mapLayer, conn, colors, access, log, get plots() { return plots; } };
 conn.start();

@@ -16,6 +16,8 @@ export class MapInput {
   #h;
   #gesture = null; // {kind: 'pan'|'pose', poseKind: 'goal'|'waypoint'|'pose', pointerId, start, last: {sx, sy}, dragging}
 
+  #touches = new Map(); // touch pointerId -> {sx, sy}: two of them pinch-zoom and pan
+
   constructor(canvas, view, handlers) {
     this.#canvas = canvas;
     this.#view = view;
@@ -23,7 +25,10 @@ export class MapInput {
     canvas.addEventListener('pointerdown', (e) => this.#down(e));
     canvas.addEventListener('pointermove', (e) => this.#move(e));
     canvas.addEventListener('pointerup', (e) => this.#up(e));
-    canvas.addEventListener('pointercancel', () => this.cancel());
+    canvas.addEventListener('pointercancel', (e) => {
+      this.#touches.delete(e.pointerId);
+      this.cancel();
+    });
     canvas.addEventListener('pointerleave', () => this.#h.onCursor(null));
     canvas.addEventListener('contextmenu', (e) => e.preventDefault());
     canvas.addEventListener('wheel', (e) => this.#wheel(e), { passive: false });
@@ -42,8 +47,21 @@ export class MapInput {
   }
 
   #down(e) {
-    if (this.#gesture) return;
     const p = this.#local(e);
+    if (e.pointerType === 'touch') {
+      this.#touches.set(e.pointerId, p);
+      if (this.#touches.size === 2) {
+        // A second finger: whatever the first one started is dropped (no goal is sent), and
+        // the two fingers zoom about their midpoint and pan with it.
+        e.preventDefault();
+        this.#canvas.setPointerCapture(e.pointerId);
+        if (this.#gesture?.kind === 'pose') this.#h.onPreview(null);
+        this.#gesture = { kind: 'pinch', ids: [...this.#touches.keys()], last: this.#pinch() };
+        return;
+      }
+      if (this.#touches.size > 2) return;
+    }
+    if (this.#gesture) return;
     const pan = e.button === 1 || e.button === 2 || (e.button === 0 && this.tool === 'pan');
     if (!pan && e.button !== 0) return;
     e.preventDefault();
@@ -53,10 +71,25 @@ export class MapInput {
     if (pan) this.#canvas.parentElement.classList.add('panning');
   }
 
+  /** Midpoint and distance of the two touches. */
+  #pinch() {
+    const [a, b] = [...this.#touches.values()];
+    return { sx: (a.sx + b.sx) / 2, sy: (a.sy + b.sy) / 2, d: Math.max(1, Math.hypot(a.sx - b.sx, a.sy - b.sy)) };
+  }
+
   #move(e) {
     const p = this.#local(e);
-    this.#h.onCursor(this.#view.screenToWorld(p.sx, p.sy));
+    if (this.#touches.has(e.pointerId)) this.#touches.set(e.pointerId, p);
     const g = this.#gesture;
+    if (g?.kind === 'pinch') {
+      if (!g.ids.includes(e.pointerId) || this.#touches.size !== 2) return;
+      const now = this.#pinch();
+      this.#view.panBy(now.sx - g.last.sx, now.sy - g.last.sy);
+      this.#view.zoomAt(now.sx, now.sy, now.d / g.last.d);
+      g.last = now;
+      return;
+    }
+    this.#h.onCursor(this.#view.screenToWorld(p.sx, p.sy));
     if (!g || e.pointerId !== g.pointerId) return;
     if (g.kind === 'pan') {
       this.#view.panBy(p.sx - g.last.sx, p.sy - g.last.sy);
@@ -69,7 +102,15 @@ export class MapInput {
   }
 
   #up(e) {
+    this.#touches.delete(e.pointerId);
     const g = this.#gesture;
+    if (g?.kind === 'pinch') {
+      if (!g.ids.includes(e.pointerId)) return;
+      // One finger left: it pans (it never sets a goal after a pinch).
+      const [id, last] = [...this.#touches.entries()][0] ?? [];
+      this.#gesture = id === undefined ? null : { kind: 'pan', pointerId: id, start: last, last, dragging: true };
+      return;
+    }
     if (!g || e.pointerId !== g.pointerId) return;
     this.#gesture = null;
     this.#canvas.parentElement.classList.remove('panning');
