@@ -162,7 +162,7 @@ export class Plots {
   #splits() {
     const [a, b] = this.#xRange();
     const span = b - a;
-    const step = [5, 10, 30, 60, 120, 300].find((s) => span / s <= 6) ?? 600;
+    const step = [5, 10, 30, 60, 120, 300].find((s) => span / s <= 3.5) ?? 600; // at most 4 labels: narrow plots
     const out = [];
     for (let ago = Math.ceil((this.#lastT - b) / step) * step; this.#lastT - ago >= a; ago += step) out.push(this.#lastT - ago);
     return out.reverse();
