@@ -111,12 +111,16 @@ test('missions: typed goal (keyboard only), YAML save/load round trip, reorder, 
   assert.equal(await page.evaluate(() => window.safenav.model.mission.draft.length), 3, 'a bad file must leave the draft');
   await panelShot(page, 'section[aria-label="mission"]', 'mission-panel');
 
-  // A typed goal sent with Enter: navigation feedback shows the distance falling and the leg.
+  // A typed goal sent from the keyboard (Enter on Go): navigation feedback shows the distance falling and the leg.
   const g = goals[0];
   await page.fill('#goal-x', g.x.toFixed(3));
   await page.fill('#goal-y', g.y.toFixed(3));
-  await page.locator('#goal-yaw').press('Enter');
-  await page.waitForFunction(() => window.safenav.model.state?.nav === 'driving', null, { timeout: waits.driveMs });
+  await page.locator('#goal-yaw').press('Enter'); // empty yaw = 0; coordinates off any step grid
+  await page.waitForFunction(() => window.safenav.model.state?.nav === 'driving', null, { timeout: waits.driveMs }).catch(async (e) => {
+    const why = await page.evaluate(() => ({ nav: window.safenav.model.state.nav, goal: window.safenav.model.state.goal, sent: window.__sent.map((x) => x.op),
+      go: document.getElementById('goal-send').disabled, status: document.getElementById('mission-status').textContent, gx: document.getElementById('goal-x').value, gy: document.getElementById('goal-y').value, log: [...document.querySelectorAll('#log li .msg')].slice(0, 8).map((m) => m.textContent) }));
+    assert.fail(`typed goal not driving (seed ${seed}): ${JSON.stringify(why)}; ${e.message}`);
+  });
   const goal = await page.evaluate(() => window.safenav.model.state.goal);
   assert.ok(Math.hypot(goal.x - Number(g.x.toFixed(3)), goal.y - Number(g.y.toFixed(3))) < 1e-6, 'the typed goal was not the one sent');
   const first = await page.evaluate(() => window.safenav.model.state.progress);
@@ -131,27 +135,31 @@ test('missions: typed goal (keyboard only), YAML save/load round trip, reorder, 
   const truth = await page.evaluate(() => window.safenav.model.state.progress.remaining);
   assert.ok(Math.abs(shown - truth) < 0.3, `panel shows ${shown} m, state says ${truth} m`);
   await panelShot(page, '#nav-panel', 'nav-panel');
-  await page.waitForFunction(() => window.safenav.model.state.nav === 'reached', null, { timeout: waits.driveMs });
+  await page.waitForFunction(() => window.safenav.model.state.nav === 'reached', null, { timeout: waits.driveMs }).catch(async (e) => {
+    const why = await page.evaluate(() => ({ nav: window.safenav.model.state.nav, pose: window.safenav.model.state.pose, goal: window.safenav.model.state.goal,
+      progress: window.safenav.model.state.progress, log: [...document.querySelectorAll('#log li .msg')].slice(0, 12).map((m) => m.textContent) }));
+    assert.fail(`goal not reached (seed ${seed}): ${JSON.stringify(why)}; ${e.message}`);
+  });
   assert.equal(await page.textContent('#nav-feedback dd[data-row="goal"]'), 'reached');
 });
 
 test('events: kept by the server and sent on connect; filter and download', async (t) => {
   const page = await open(t);
-  // The server's history arrives on connect: the first test's goal is in it.
-  await page.waitForFunction(() => [...document.querySelectorAll('#log li[data-history="true"] .msg')].some((e) => e.textContent === 'goal reached'));
+  // The server's history arrives on connect: the first test's goal (which took control) is in it.
+  await page.waitForFunction(() => [...document.querySelectorAll('#log li[data-history="true"] .msg')].some((e) => / took control$/.test(e.textContent)));
   await page.selectOption('#log-level', 'warn');
   const levels = await page.$$eval('#log li', (lis) => lis.map((l) => l.dataset.level));
   assert.ok(levels.every((l) => l === 'warn' || l === 'error'), `filter "warn+" shows ${levels}`);
   await page.selectOption('#log-level', 'info');
-  await page.fill('#log-filter', 'goal reached');
+  await page.fill('#log-filter', 'took control');
   const msgs = await page.$$eval('#log li .msg', (els) => els.map((e) => e.textContent));
-  assert.ok(msgs.length >= 1 && msgs.every((m) => m.includes('goal reached')), `text filter shows ${msgs}`);
+  assert.ok(msgs.length >= 1 && msgs.every((m) => m.includes('took control')), `text filter shows ${msgs}`);
   await page.fill('#log-filter', '');
   const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#log-download').click()]);
   const chunks = [];
   for await (const c of await download.createReadStream()) chunks.push(c);
   const text = Buffer.concat(chunks).toString('utf8');
-  assert.match(text, /\tinfo\tserver\tgoal reached$/m);
+  assert.match(text, /\tinfo\tserver\t.* took control$/m);
   await panelShot(page, 'section[aria-label="event log"]', 'events-panel');
 });
 

@@ -199,7 +199,7 @@ export class MissionPanel {
       const handle = document.createElement('span');
       handle.className = 'wp-handle';
       handle.textContent = `${i + 1}`;
-      const fields = [['x', 'x [m]', fmt(p.x, 3), '0.01'], ['y', 'y [m]', fmt(p.y, 3), '0.01'], ['yaw', 'yaw [°]', fmt(p.yaw / DEG, 1), '1']]
+      const fields = [['x', 'x [m]', fmt(p.x, 3), 'any'], ['y', 'y [m]', fmt(p.y, 3), 'any'], ['yaw', 'yaw [°]', fmt(p.yaw / DEG, 1), 'any']]
         .map(([key, label, value, step]) => {
           const input = numberInput(value, `waypoint ${i + 1} ${label}`, step);
           input.dataset.wp = `${i}:${key}`;
