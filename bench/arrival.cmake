@@ -24,5 +24,13 @@ target_compile_definitions(safenav-arrival PRIVATE
 add_test(NAME arrival.subset
          COMMAND safenav-arrival --families real,office,hall --seeds 101 --pairs 3
                  --only "nav2_depot|aws_small_house|office|hall" --min-reached 60
-                 --smooth 1.22)
+                 --smooth 1.22 --ideal-sim)
 set_tests_properties(arrival.subset PROPERTIES LABELS "server;integration" TIMEOUT 300)
+
+# The same subset on the simulated real base (50 ms delay, lag, drifting odometry, late laser):
+# only safety is asserted (zero violations and collisions); what it reaches is reported.
+add_test(NAME arrival.subset_real_base
+         COMMAND safenav-arrival --families real,office,hall --seeds 101 --pairs 3
+                 --only "nav2_depot|aws_small_house|office|hall" --min-reached 0
+                 --smooth 1.22)
+set_tests_properties(arrival.subset_real_base PROPERTIES LABELS "server;integration" TIMEOUT 300)

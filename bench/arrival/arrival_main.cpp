@@ -54,6 +54,7 @@ struct Options {
   double carrot{NAN};          // [m] carrot look-ahead (NaN: the Navigator's default)
   fs::path draw_dir;           // failed runs drawn here (map, routes, trajectory)
   bool verbose{false};
+  bool ideal_sim{false};  // --ideal-sim: no delay, exact odometry (default: the real base)
 };
 
 [[noreturn]] void usage(const char* why) {
@@ -61,7 +62,7 @@ struct Options {
                "%s\nusage: safenav-arrival [--maps-dir D] [--families real,office,hall,floor] "
                "[--seeds 101,102,103] [--pairs N] [--floor-pairs N] [--floor-side CELLS] "
                "[--sim-seed S] [--only NAME] [--json FILE] [--params JSON] [--min-reached PCT] "
-               "[--carrot M] [--smooth M] [--draw-failures DIR] "
+               "[--carrot M] [--smooth M] [--draw-failures DIR] [--ideal-sim] "
                "[--verbose]\n",
                why);
   std::exit(2);
@@ -114,6 +115,8 @@ Options parse(int argc, char** argv) {
       o.draw_dir = value();
     else if (a == "--verbose")
       o.verbose = true;
+    else if (a == "--ideal-sim")
+      o.ideal_sim = true;
     else
       usage(("unknown option " + a).c_str());
   }
@@ -197,6 +200,7 @@ MapResult run_map(const std::string& name, const std::string& family, const maps
     opt.clearance = field;
     opt.planner = planner;
     opt.carrot_lookahead = o.carrot;
+    opt.ideal_sim = o.ideal_sim;
     opt.record_trace = !o.draw_dir.empty();
     const server::MissionReport rep = server::run_offline(mission, map, opt);
     Run run;

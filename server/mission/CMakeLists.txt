@@ -11,4 +11,6 @@ target_link_libraries(safenav_mission
   PRIVATE yaml-cpp PkgConfig::LWS spdlog::spdlog)
 
 add_executable(safenav-mission mission_main.cpp)
+# Beside safenav (build/*/server/), where the README and the docs say it is.
+set_target_properties(safenav-mission PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/server)
 target_link_libraries(safenav-mission PRIVATE safenav_mission CLI11::CLI11 spdlog::spdlog)

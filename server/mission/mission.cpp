@@ -242,7 +242,11 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   params.controller.control_period = options.period;
   const auto table = make_param_table();
 
-  hardware::sim::SimulationConfig sim;
+  hardware::sim::SimulationConfig sim = options.ideal_sim ? hardware::sim::SimulationConfig::ideal()
+                                                          : hardware::sim::SimulationConfig{};
+  // The ideal base applies a command at once: predicting over a delay it does not have would
+  // only make the comparison unfair.
+  if (options.ideal_sim) params.controller.actuation_delay = 0.0;
   sim.robot_radius = params.controller.robot_radius;
   sim.laser_mount = options.laser_mount;
   sim.laser = laser_geometry(options.laser_model);

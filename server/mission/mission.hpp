@@ -128,6 +128,11 @@ struct OfflineOptions {
   std::string laser_model{"UTM-30LX"};
   Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};
   bool record_trace{false};  ///< fill MissionReport::trace (allocates per cycle)
+  /// The simulated base and laser: false = the real base's worst realistic delay, lag,
+  /// odometry errors and laser timing (hardware::sim::SimulationConfig's defaults, the ones
+  /// every safety figure is stated for); true = SimulationConfig::ideal() (no delay, exact
+  /// odometry, instantaneous scans), for comparisons.
+  bool ideal_sim{false};
   /// MCAP recording of the run (every cycle's frame, the map, events, goals and parameter
   /// steps), time stamped `record_epoch_ns` + simulated time. Null = none.
   recording::Recorder* recorder{nullptr};

@@ -42,7 +42,7 @@ void write_trace(const OfflineTrace& trace, const std::string& file) {
 }
 
 MissionReport run_offline_file(const Mission& mission, const std::string& map, unsigned seed,
-                               const std::string& laser_model, bool trace,
+                               const std::string& laser_model, bool ideal_sim, bool trace,
                                const std::vector<std::string>& params,
                                safenav::recording::Recorder* recorder, nlohmann::json* extra) {
   const std::filesystem::path map_path = !map.empty() ? std::filesystem::path(map)
@@ -54,11 +54,13 @@ MissionReport run_offline_file(const Mission& mission, const std::string& map, u
   options.seed = seed;
   options.laser_model = laser_model;
   options.record_trace = trace;
+  options.ideal_sim = ideal_sim;
   options.recorder = recorder;
   options.record_epoch_ns = safenav::recording::unix_now_ns();
   apply_param_overrides(params, &options.params);
   (*extra)["mode"] = "offline";
   (*extra)["map"] = map_path.string();
+  (*extra)["sim"] = ideal_sim ? "ideal" : "realistic";
   return run_offline(mission, occupancy, options);
 }
 
@@ -133,6 +135,10 @@ int main(int argc, char** argv) {
   app.add_option("--param", params, "NAME=VALUE parameter override (offline, repeatable)")
       ->excludes(server_opt);
   app.add_option("--seed", seed, "roadmap and simulator seed (offline)")->excludes(server_opt);
+  bool ideal_sim = false;
+  app.add_flag("--ideal-sim", ideal_sim,
+               "offline: an ideal base and laser (no delay, exact odometry, instantaneous scans) "
+               "instead of the real base's worst realistic values (docs/hardware.md)");
   app.add_option("--laser-model", laser_model, "URG-04LX | UTM-30LX | UST-10LX (offline)")
       ->excludes(server_opt);
   CLI11_PARSE(app, argc, argv);
@@ -157,8 +163,8 @@ int main(int argc, char** argv) {
       recorder = std::make_unique<safenav::recording::Recorder>(rcfg);
     }
     const MissionReport report =
-        offline ? run_offline_file(mission, map, seed, laser_model, !trace_file.empty(), params,
-                                   recorder.get(), &extra)
+        offline ? run_offline_file(mission, map, seed, laser_model, ideal_sim, !trace_file.empty(),
+                                   params, recorder.get(), &extra)
                 : run_server(mission, server, token, client_options, &extra);
     if (recorder) {
       recorder->stop();

@@ -1,8 +1,11 @@
 #include "server/nav/navigator.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <span>
 
 #include "controller/controller.hpp"
 #include "controller/obstacle_tracker.hpp"
@@ -71,6 +74,22 @@ struct Navigator::Impl {
   RouteProgress route;
   controller::ControlOutput last_output;
   controller::ObstacleSet obstacles;
+  /// The commands this Navigator returned in the last cycles, oldest first, right-aligned
+  /// (the controller predicts its state over the ones still in flight to the base). Kept here,
+  /// not only in the controller, because pauses, stale scans and recovery send other commands
+  /// than the controller's.
+  std::array<Twist2, 16> sent{};
+  int sent_count{0};
+  bool stuck_reported{false};
+  void remember_sent(const Twist2& command) {
+    std::copy(sent.begin() + 1, sent.end(), sent.begin());
+    sent.back() = command;
+    sent_count = std::min<int>(sent_count + 1, static_cast<int>(sent.size()));
+  }
+  std::span<const Twist2> sent_commands() const {
+    return {sent.data() + (sent.size() - static_cast<std::size_t>(sent_count)),
+            static_cast<std::size_t>(sent_count)};
+  }
   bool control_fault_reported{false};
   double last_control_fault{-1e300};  ///< [s] last cycle the controller braked on a fault
   StallRecovery recovery;
@@ -422,6 +441,14 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     }
     impl_->target = in.goal;
     in.obstacles = impl_->obstacles;
+    // The loop as it really runs (docs/controller.md §3.3, docs/safety.md): the pose is
+    // odometry from base.stamp and the command reaches the wheels actuation_delay after this
+    // cycle, so the controller predicts over both; the obstacle rows are the scan's, from its
+    // first beam's time stamp (the oldest, so the ego-motion compensation errs toward nearer
+    // obstacles ahead).
+    in.command_delay = cp.actuation_delay + std::max(0.0, t - base.stamp);
+    in.scan_age = std::max(0.0, base.stamp - scan->stamp);
+    in.sent_commands = impl_->sent_commands();
     const bool turning = recovery.turning();
     if (turning) {
       // Recovery turn: the controller's own in-place turn (goal = here, with the route's
@@ -433,6 +460,14 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     out = impl_->controller.step(in);
     command = out.command;
     switch (out.status) {
+      case controller::ControlStatus::Stuck:
+        // A safe QP command that applies the controller's deadlock rule: sent like Ok; the
+        // route's own progress watch decides about recovery.
+        if (!impl_->stuck_reported) {
+          emit(EventLevel::Info, t, "controller: no progress here, trying around the obstacle");
+          impl_->stuck_reported = true;
+        }
+        [[fallthrough]];
       case controller::ControlStatus::Ok:
       case controller::ControlStatus::GoalReached:
         // Re-armed only after a quiet spell: at a barrier the braking bound flips between
@@ -444,8 +479,16 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
       default:
         impl_->last_control_fault = t;
         if (!impl_->control_fault_reported) {
-          if (out.status == controller::ControlStatus::Infeasible &&
-              out.qp_status == controller::QpStatus::InvalidInput) {
+          if (out.status == controller::ControlStatus::DelayExceeded) {
+            emit(EventLevel::Error, t,
+                 "command delay %.3f s exceeds max_actuation_delay %.3f s: refusing to move",
+                 in.command_delay, cp.max_actuation_delay);
+          } else if (out.status == controller::ControlStatus::ScanTooOld) {
+            emit(EventLevel::Error, t,
+                 "laser scan %.3f s old exceeds max_scan_age %.3f s: refusing to move", in.scan_age,
+                 cp.max_scan_age);
+          } else if (out.status == controller::ControlStatus::Infeasible &&
+                     out.qp_status == controller::QpStatus::InvalidInput) {
             emit(EventLevel::Warn, t,
                  "controller Infeasible (no reachable speed keeps the braking distance): braking");
           } else {
@@ -476,7 +519,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     } else if (out.aligning) {
       route.hold(pose_, t);
     } else if (route.stuck(pose_, t, cp.stuck_min_progress, cp.stuck_timeout,
-                                   cp.goal_position_tolerance)) {
+                           cp.goal_position_tolerance)) {
       command = {};
       if (recovery.begin(pose_, t)) {
         ++recoveries_;
@@ -498,6 +541,8 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     impl_->route.hold(pose_, t);
   }
   last_command_ = command;
+  impl_->remember_sent(command);
+  if (out.status != controller::ControlStatus::Stuck) impl_->stuck_reported = false;
 
   // Mission bookkeeping for the report.
   if (goal_count_ > 0 && base_ok) {

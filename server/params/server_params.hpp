@@ -39,9 +39,21 @@ struct PlannerParamField {
 
 std::span<const PlannerParamField> planner_param_fields();
 
+/// [s] Command-to-wheel delay of the RMP 200 path assumed when none is measured: the driver's
+/// 50 Hz resend, USB and the FTDI latency timer, the base's 10 ms servo frame and the drives
+/// (docs/hardware.md § Simulator, whose worst-case default is the same 50 ms).
+inline constexpr double kRmp200ActuationDelay = 0.05;
+
+/// The controller's defaults with the base's actuation delay.
+inline controller::ControllerParams server_controller_defaults() {
+  controller::ControllerParams p;
+  p.actuation_delay = kRmp200ActuationDelay;
+  return p;
+}
+
 /// The full parameter set the control loop runs with (an immutable snapshot once published).
 struct ServerParams {
-  controller::ControllerParams controller;
+  controller::ControllerParams controller{server_controller_defaults()};
   PlannerParams planner;
 };
 

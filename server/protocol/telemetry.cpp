@@ -91,11 +91,11 @@ nlohmann::json state_message(const TelemetryFrame& f, bool with_scan) {
   m["estop"] = {{"engaged", f.estop}, {"reason", f.estop_reason.c_str()}};
   m["fault"] = f.fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.fault.c_str());
   m["progress"] = f.has_goal ? nlohmann::json{{"remaining", finite_or_null(f.remaining)},
-                                               {"elapsed", f.goal_elapsed},
-                                               {"recoveries", f.recoveries},
-                                               {"route_index", f.route_index},
-                                               {"route_count", f.route_targets},
-                                               {"recovery", f.recovery_phase}}
+                                              {"elapsed", f.goal_elapsed},
+                                              {"recoveries", f.recoveries},
+                                              {"route_index", f.route_index},
+                                              {"route_count", f.route_targets},
+                                              {"recovery", f.recovery_phase}}
                              : nlohmann::json(nullptr);
   m["loop"] = {{"period_ms", f.loop_period_ms},
                {"overruns", f.overruns},

@@ -106,6 +106,7 @@ int main(int argc, char** argv) {
     OfflineOptions options;
     options.seed = seed;
     options.record_trace = true;
+    options.ideal_sim = true;  // the paper's setting: a base that obeys at once, exact odometry
     const MissionReport report = run_offline(mission, map, options);
     const double z_safe = options.params.controller.z_safe;
 
