@@ -20,8 +20,8 @@ using safenav::hardware::sim::SimulatedWorld;
 using safenav::hardware::sim::SimulationConfig;
 
 const safenav::maps::OccupancyMap& depot() {
-  static const auto map = safenav::maps::OccupancyMap::load(
-      std::filesystem::path(SAFENAV_SHARED_DIR) / "maps/nav2_depot/depot.yaml");
+  static const auto map =
+      safenav::maps::OccupancyMap::load(std::filesystem::path(SAFENAV_DEFAULT_MAP_YAML));
   return map;
 }
 

@@ -464,7 +464,9 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
         // A safe QP command that applies the controller's deadlock rule: sent like Ok; the
         // route's own progress watch decides about recovery.
         if (!impl_->stuck_reported) {
-          emit(EventLevel::Info, t, "controller: no progress here, trying around the obstacle");
+          emit(EventLevel::Info, t,
+               "controller: at rest short of the target: steering around the nearest obstacle "
+               "(deadlock rule)");
           impl_->stuck_reported = true;
         }
         [[fallthrough]];
