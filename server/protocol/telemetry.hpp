@@ -73,11 +73,11 @@ struct TelemetryFrame {
   std::uint64_t overruns{0};
   double last_cycle_ms{0.0};  ///< [ms] duration of the last step
   // Progress of the active goal (sent as "progress" while has_goal; issue 19 item 5).
-  double remaining{0.0};      ///< [m] still to drive along the route (straight line if none yet)
-  double goal_elapsed{0.0};   ///< [s] since the goal started
-  int recoveries{0};          ///< stall recoveries of this goal so far
-  int route_index{0};         ///< target point of the followed route (0 = first)
-  int route_targets{0};       ///< points of the followed route (legs split, 0 = no route yet)
+  double remaining{0.0};     ///< [m] still to drive along the route (straight line if none yet)
+  double goal_elapsed{0.0};  ///< [s] since the goal started
+  int recoveries{0};         ///< stall recoveries of this goal so far
+  int route_index{0};        ///< target point of the followed route (0 = first)
+  int route_targets{0};      ///< points of the followed route (legs split, 0 = no route yet)
   const char* recovery_phase{"idle"};  ///< static string from to_string(RecoveryPhase)
 };
 

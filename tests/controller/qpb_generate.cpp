@@ -42,6 +42,15 @@ struct Record {
   bool trajectory_start{false};
 };
 
+bool same_cost_as(const QpProblem& a, const QpProblem& b) {
+  if (a.num_variables != b.num_variables) return false;
+  for (int i = 0; i < a.num_variables; ++i) {
+    if (a.hessian_diagonal[i] != b.hessian_diagonal[i] || a.linear_cost[i] != b.linear_cost[i])
+      return false;
+  }
+  return true;
+}
+
 /// Where an episode starts: somewhere along the way, already moving (the runs are short, and
 /// a robot always starting at rest would give mostly acceleration steps).
 struct Start {
@@ -95,10 +104,15 @@ void run_episode(const sim::Episode& ep, const Start& start, std::size_t wanted,
     const ControlOutput out = controller.step(in);
     if (out.qp_status == QpStatus::Optimal) {
       const int file = out.mode == SteeringMode::GoToTarget ? 0 : 1;
-      if (files[file].size() < wanted) {
-        files[file].push_back({controller.last_problem(), previous_file != file});
+      const QpProblem& qp = controller.last_problem();
+      // QPB1 holds one cost per file. The mode's cost is not the only one the controller uses
+      // (the deadlock rule and the recovery out of the safe set weight speed differently), so a
+      // step whose cost is not its file's is left out, and the warm-start chain breaks there.
+      const bool same_cost = files[file].empty() || same_cost_as(qp, files[file].front().problem);
+      if (same_cost && files[file].size() < wanted) {
+        files[file].push_back({qp, previous_file != file});
       }
-      previous_file = file;
+      previous_file = same_cost ? file : -1;
     } else {
       previous_file = -1;
     }
