@@ -7,7 +7,9 @@
 set -euo pipefail
 cd "$1"
 word="sha""red"
-pattern="\\.\\./${word}|${word}/(qp-bench|maps|design|scans)"
+upper="SHA""RED"
+# ... and the retired variable that carried its path (CMake, C++, Python, scripts).
+pattern="\\.\\./${word}|${word}/(qp-bench|maps|design|scans)|SAFENAV_${upper}_DIR"
 if git rev-parse --is-inside-work-tree > /dev/null 2>&1; then
   mapfile -t files < <(git ls-files)
 else

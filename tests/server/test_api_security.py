@@ -368,10 +368,10 @@ class MissionBounds(unittest.TestCase):
             path = os.path.join(folder, "m.yaml")
             with open(path, "w") as f:
                 f.write(text)
-            shared = os.environ["SAFENAV_SHARED_DIR"]
+            source = os.environ["SAFENAV_SOURCE_DIR"]
             return subprocess.run(
                 [binary, "--offline", "--map",
-                 os.path.join(shared, "maps", "aws_bookstore", "map.yaml"), path],
+                 os.path.join(source, "tests", "data", "maps", "aws_bookstore", "map.yaml"), path],
                 capture_output=True, text=True, timeout=timeout)
 
     def test_d11_absurd_missions_are_bad_input(self):

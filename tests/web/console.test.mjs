@@ -211,7 +211,9 @@ test('parameters: groups, search, preset in one request, a slider sent once per 
   assert.equal(await page.locator('details[data-group="route"] input[name="stuck_timeout"]').count(), 2, 'stuck_timeout not under route');
   await page.fill('#params-search', 'stuck');
   const visible = await page.$$eval('#params input[type="number"]', (els) => els.filter((e) => e.offsetParent !== null).map((e) => e.name));
-  assert.ok(visible.length >= 2 && visible.every((n) => n.includes('stuck')), `search "stuck" shows ${visible}`);
+  // The search matches names and descriptions (equilibrium_timeout's says "stuck" too).
+  assert.ok(visible.includes('stuck_timeout') && visible.includes('stuck_min_progress') && !visible.includes('z_safe'),
+    `search "stuck" shows ${visible}`);
   await page.fill('#params-search', '');
 
   // Keyboard steps on the z_safe slider: one set_params, with the final value.

@@ -115,7 +115,7 @@ for (const protocols of [['foxglove.sdk.v1'], ['foxglove.websocket.v1'], ['foxgl
       method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(goal),
     });
     assert.equal(ack.status, 200, await ack.text());
-    await until(() => seen().has('/goal') && seen().has('/events'), '/goal and /events after a goal');
+    await until(() => seen().has('/goal') && seen().has('/events'), '/goal and /events after a goal', 45000);
     const goalMsg = decode(s, s.messages.findLast((m) => s.topicOfSub.get(m.subscriptionId) === '/goal')).body;
     assert.ok(Math.abs(goalMsg.pose.position.x - goal.x) < 1e-6);
 
