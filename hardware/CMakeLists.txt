@@ -35,7 +35,7 @@ target_sources(safenav_hardware PRIVATE
 # --- tools/ (RMP emulator program) ---
 add_executable(safenav_rmp_emulator tools/rmp_emulator_main.cpp)
 target_link_libraries(safenav_rmp_emulator PRIVATE safenav_hardware CLI11::CLI11)
-add_executable(safenav_device_emulator tools/device_emulator_main.cpp)
+add_executable(safenav_device_emulator tools/device_emulator_main.cpp tools/device_emulator_control.cpp)
 target_link_libraries(safenav_device_emulator PRIVATE safenav_hardware CLI11::CLI11)
 
 # --- simulator ---

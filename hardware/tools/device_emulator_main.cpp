@@ -6,7 +6,11 @@
 //   safenav --base rmp:/tmp/rmp0 --laser scip-tcp:127.0.0.1:10940
 //
 // The RMP emulator's 100 Hz servo tick advances the world; the SCIP emulator casts each scan
-// in the same world at the robot's current pose.
+// in the same world at the robot's current pose. Faults are typed on stdin while it runs
+// ("help" lists them: a frozen laser stream, a vanished base link; device_emulator_control).
+
+#include <poll.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -16,12 +20,14 @@
 #include <csignal>
 #include <cstdio>
 #include <memory>
+#include <string>
 #include <thread>
 
 #include "hardware/rmp/rmp_emulator.hpp"
 #include "hardware/rmp/world_plant.hpp"
 #include "hardware/scip/emulator.hpp"
 #include "hardware/sim/simulated_devices.hpp"
+#include "hardware/tools/device_emulator_control.hpp"
 #include "maps/clearance_map.hpp"
 #include "maps/default_map.hpp"
 #include "maps/occupancy_map.hpp"
@@ -64,6 +70,36 @@ safenav::Pose2 most_open_pose(const safenav::maps::OccupancyMap& map) {
   const auto p = f.grid_to_world((best % f.width) + 0.5, (best / f.width) + 0.5);
   return {p.x, p.y, 0.0};
 }
+
+/// Reads whole lines from stdin without blocking longer than `wait_ms`; EOF (stdin closed or
+/// /dev/null, as under CI) ends the reading, never the emulator.
+class StdinLines {
+ public:
+  template <typename OnLine>
+  void poll_for(int wait_ms, OnLine on_line) {
+    pollfd p{STDIN_FILENO, POLLIN, 0};
+    if (!open_ || ::poll(&p, 1, wait_ms) <= 0) {
+      if (!open_) std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+      return;
+    }
+    char buf[512];
+    const ssize_t n = ::read(STDIN_FILENO, buf, sizeof buf);
+    if (n <= 0) {
+      open_ = false;
+      return;
+    }
+    pending_.append(buf, static_cast<std::size_t>(n));
+    for (std::size_t eol; (eol = pending_.find('\n')) != std::string::npos;) {
+      on_line(pending_.substr(0, eol));
+      pending_.erase(0, eol + 1);
+    }
+    if (pending_.size() > 4096) pending_.clear();  // not a command line: ignore it
+  }
+
+ private:
+  bool open_{true};
+  std::string pending_;
+};
 
 }  // namespace
 
@@ -143,6 +179,8 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, on_signal);
     // A peer that hangs up is an I/O error to handle, never a reason for the process to die.
     std::signal(SIGPIPE, SIG_IGN);
+    safenav::hardware::tools::DeviceEmulatorControl control(laser, base);
+    StdinLines input;
     const auto start = std::chrono::steady_clock::now();
     auto next_status = start;
     while (!g_stop) {
@@ -159,7 +197,12 @@ int main(int argc, char** argv) {
         next_status += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
             std::chrono::duration<double>(status_period));
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      input.poll_for(50, [&](const std::string& line) {
+        const std::string reply = control.apply(line);
+        if (reply.empty()) return;
+        std::printf("%s\n", reply.c_str());
+        std::fflush(stdout);
+      });
     }
     laser.stop();
   } catch (const std::exception& e) {

@@ -7,6 +7,15 @@ if(TARGET safenav AND TARGET safenav_device_emulator)
     LABELS "server;integration;hardware"
     TIMEOUT 240
     ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_DEVICE_EMULATOR=$<TARGET_FILE:safenav_device_emulator>;SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  # Issue #16, defect 5: a frozen laser or a vanished base link pauses the goal until an
+  # operator resumes, through the real transports (faults typed on the emulator's stdin).
+  add_test(NAME server.fault_latch_on_emulators
+           COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v fault_latch_test
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(server.fault_latch_on_emulators PROPERTIES
+    LABELS "server;integration;hardware;safety"
+    TIMEOUT 420
+    ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_DEVICE_EMULATOR=$<TARGET_FILE:safenav_device_emulator>;SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
 
 # open_devices() and the --base / --laser spellings.

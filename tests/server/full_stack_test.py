@@ -21,16 +21,18 @@ STATUS = re.compile(r"true pose x=(\S+) y=(\S+) yaw=(\S+) v=(\S+) w=(\S+)(.*)")
 
 
 class Emulator:
-    """A safenav_device_emulator whose status lines are collected on a thread."""
+    """A safenav_device_emulator whose status lines are collected on a thread; control() types
+    its run-time fault commands (hardware/tools/device_emulator_control.hpp) on its stdin."""
 
     def __init__(self, binary, map_yaml, link):
         self.proc = subprocess.Popen(
             [binary, "--map", map_yaml, "--rmp-link", link, "--laser-port", "0",
              "--status-period", "0.05"],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        self.lock = threading.Lock()
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lock = threading.Condition()
         self.status = []  # (monotonic t, x, y, yaw, v, w, collision text)
         self.lines = []
+        self.replies = []  # "control: ..." answers to control()
         self.run_line = None
         ready = threading.Event()
 
@@ -40,7 +42,11 @@ class Emulator:
                     self.lines.append(line)
                     self.lines = self.lines[-50:]
                 m = STATUS.search(line)
-                if m:
+                if line.startswith("control:"):
+                    with self.lock:
+                        self.replies.append(line.strip())
+                        self.lock.notify_all()
+                elif m:
                     with self.lock:
                         self.status.append((time.monotonic(), *map(float, m.groups()[:5]),
                                             m.group(6).strip()))
@@ -66,12 +72,36 @@ class Emulator:
         with self.lock:
             return [s for s in self.status if s[0] >= t]
 
+    def control(self, command, timeout=10):
+        """Sends one fault command and returns its "control: ok ..." reply (fails on an error)."""
+        with self.lock:
+            seen = len(self.replies)
+        self.proc.stdin.write(command + "\n")
+        self.proc.stdin.flush()
+        deadline = time.monotonic() + timeout
+        with self.lock:
+            while len(self.replies) == seen:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise AssertionError("the emulator did not answer %r" % command)
+                self.lock.wait(left)
+            reply = self.replies[seen]
+        if not reply.startswith("control: ok"):
+            raise AssertionError("the emulator refused %r: %s" % (command, reply))
+        return reply
+
     def stop(self):
         stop_process(self.proc)
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass  # it died with our last command unread
         self.proc.stdout.close()
 
 
-class FullStackOnEmulators(unittest.TestCase):
+class EmulatorStack(unittest.TestCase):
+    """A safenav driving one safenav_device_emulator (self.emu, self.server); no tests."""
+
     def setUp(self):
         binary = os.environ.get("SAFENAV_DEVICE_EMULATOR")
         if not binary:
@@ -98,6 +128,8 @@ class FullStackOnEmulators(unittest.TestCase):
             self.fail("%s within %g s; emulator: %s; safenav stderr: %s" % (
                 what, timeout, self.emu.latest(), "".join(self.server.stderr_lines[-10:])))
 
+
+class FullStackOnEmulators(EmulatorStack):
     def test_goal_reached_then_base_stops_itself_after_kill(self):
         self.server.wait_roadmap(timeout=120)
         c = self.server.connect()
