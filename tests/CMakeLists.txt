@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 find_package(nlohmann_json REQUIRED)
 include(GoogleTest)
+include(${CMAKE_CURRENT_SOURCE_DIR}/discover_tests.cmake)
 
 # Tests find their data in the repository (tests/data, maps/default) through the source root;
 # the qp-bench set is generated into the build tree (tests/controller/CMakeLists.txt).

@@ -2,7 +2,7 @@
 # by the independent reader @mcap/core (web/node_modules) under node's test runner.
 add_executable(recording_test recording_test.cpp)
 target_link_libraries(recording_test PRIVATE safenav_recording GTest::gtest_main)
-gtest_discover_tests(recording_test PROPERTIES LABELS "recording;unit" DISCOVERY_TIMEOUT 60)
+safenav_discover_tests(recording_test LABELS "recording;unit" DISCOVERY_TIMEOUT 60)
 
 add_executable(mcap_fixture mcap_fixture.cpp)
 target_link_libraries(mcap_fixture PRIVATE safenav_recording)

@@ -6,24 +6,26 @@ add_executable(server_protocol_test
   param_table_test.cpp
 )
 target_link_libraries(server_protocol_test PRIVATE safenav_server_protocol GTest::gmock_main)
-gtest_discover_tests(server_protocol_test PROPERTIES LABELS "server;unit")
+safenav_discover_tests(server_protocol_test LABELS "server;unit")
 
 if(TARGET safenav_mission)
   add_executable(server_navigator_test navigator_test.cpp mission_live_test.cpp)
   target_link_libraries(server_navigator_test PRIVATE safenav_mission GTest::gmock_main)
-  gtest_discover_tests(server_navigator_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_navigator_test LABELS "server;integration" DISCOVERY_TIMEOUT 60)
   # Stall recovery: the state machine alone and the Navigator in a deadlock (fast, unit).
   add_executable(server_recovery_test recovery_test.cpp)
   target_link_libraries(server_recovery_test PRIVATE safenav_nav GTest::gmock_main)
-  gtest_discover_tests(server_recovery_test PROPERTIES LABELS "server;unit" DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_recovery_test LABELS "server;unit" DISCOVERY_TIMEOUT 60)
   # depot_long.yaml offline on seeds 1..20 (1, 13, 15, 16 under sanitizers): one ctest per seed.
   add_executable(server_depot_mission_test depot_mission_test.cpp)
   target_link_libraries(server_depot_mission_test PRIVATE safenav_mission GTest::gtest_main)
-  gtest_discover_tests(server_depot_mission_test PROPERTIES LABELS "server;integration" TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_depot_mission_test LABELS "server;integration"
+                         PROPERTIES TIMEOUT 120 DISCOVERY_TIMEOUT 60)
   # Own executable: it replaces the global operator new (per-thread allocation counter).
   add_executable(server_control_loop_no_alloc_test control_loop_no_alloc_test.cpp)
   target_link_libraries(server_control_loop_no_alloc_test PRIVATE safenav_runtime GTest::gtest_main)
-  gtest_discover_tests(server_control_loop_no_alloc_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_control_loop_no_alloc_test LABELS "server;integration"
+                         DISCOVERY_TIMEOUT 60)
 endif()
 
 if(TARGET safenav-mission)

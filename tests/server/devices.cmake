@@ -13,7 +13,7 @@ if(TARGET safenav AND TARGET safenav_device_emulator)
            COMMAND ${SAFENAV_DEBIAN_PYTHON} -m unittest -v fault_latch_test
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(server.fault_latch_on_emulators PROPERTIES
-    LABELS "server;integration;hardware;safety"
+    LABELS "server;integration;hardware"
     TIMEOUT 420
     ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_DEVICE_EMULATOR=$<TARGET_FILE:safenav_device_emulator>;SAFENAV_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
@@ -22,5 +22,5 @@ endif()
 if(TARGET safenav_runtime)
   add_executable(server_devices_test devices_test.cpp)
   target_link_libraries(server_devices_test PRIVATE safenav_runtime GTest::gmock_main)
-  gtest_discover_tests(server_devices_test PROPERTIES LABELS "server;unit" DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_devices_test LABELS "server;unit" DISCOVERY_TIMEOUT 60)
 endif()

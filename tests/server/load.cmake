@@ -5,7 +5,7 @@
 if(TARGET safenav_runtime)
   add_executable(server_realtime_test realtime_test.cpp)
   target_link_libraries(server_realtime_test PRIVATE safenav_runtime GTest::gmock_main)
-  gtest_discover_tests(server_realtime_test PROPERTIES LABELS "server;unit" DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_realtime_test LABELS "server;unit" DISCOVERY_TIMEOUT 60)
 endif()
 
 if(TARGET safenav)

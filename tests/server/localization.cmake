@@ -5,13 +5,13 @@ if(TARGET safenav_runtime AND TARGET safenav_localization_scenario)
     ${CMAKE_CURRENT_SOURCE_DIR}/localization_worker_test.cpp)
   target_link_libraries(server_localization_worker_test PRIVATE safenav_runtime
                         safenav_localization_scenario GTest::gtest_main)
-  gtest_discover_tests(server_localization_worker_test
-                       PROPERTIES LABELS "server;localization" DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_localization_worker_test LABELS "server;localization"
+                         DISCOVERY_TIMEOUT 60)
   # Own executable: it replaces the global operator new.
   add_executable(server_localization_worker_no_alloc_test
     ${CMAKE_CURRENT_SOURCE_DIR}/localization_worker_no_alloc_test.cpp)
   target_link_libraries(server_localization_worker_no_alloc_test PRIVATE safenav_runtime
                         GTest::gtest_main)
-  gtest_discover_tests(server_localization_worker_no_alloc_test
-                       PROPERTIES LABELS "server;localization" DISCOVERY_TIMEOUT 60)
+  safenav_discover_tests(server_localization_worker_no_alloc_test LABELS "server;localization"
+                         DISCOVERY_TIMEOUT 60)
 endif()

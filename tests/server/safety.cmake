@@ -17,15 +17,8 @@ include(GoogleTest)
 function(safenav_safety_test name)
   add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gmock GTest::gtest_main)
-  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
-  # gtest_discover_tests (CMake < 3.28) cannot pass a list-valued LABELS; label the discovered
-  # tests from a ctest include file that runs after the discovery file and sees <target>_TESTS.
-  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
-  file(WRITE ${labels_file}
-       "if(${name}_TESTS)\n"
-       "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"server;unit;safety\")\n"
-       "endif()\n")
-  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
+  safenav_discover_tests(${name} LABELS "server;unit;safety" TEST_PREFIX "${name}."
+                         DISCOVERY_TIMEOUT 60)
 endfunction()
 
 safenav_safety_test(security_auth_test safenav_security)
