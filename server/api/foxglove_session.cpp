@@ -24,6 +24,7 @@
 #include <set>
 
 #include "server/api/access_gate.hpp"
+#include "server/api/session_list.hpp"
 #include "server/api/ws_internal.hpp"
 #include "server/protocol/protocol.hpp"
 #include "server/recording/foxglove_encode.hpp"
@@ -584,18 +585,12 @@ int foxglove_callback(lws* wsi, lws_callback_reasons reason, void* user, void* i
       if (pss->session != nullptr && im->access != nullptr) im->access->alive(pss->session->info);
       return 0;
 
-    case LWS_CALLBACK_CLOSED: {
-      FoxgloveSession* s = pss->session;
-      if (s == nullptr) return 0;
-      if (im->access != nullptr) im->access->close(s->info);
-      spdlog::info("foxglove session {} ({}) disconnected ({} frames skipped)", s->info.id,
-                   s->info.peer, s->frames_skipped);
-      auto& list = im->foxglove->sessions;
-      list.erase(std::remove(list.begin(), list.end(), s), list.end());
-      delete s;
-      pss->session = nullptr;
-      return 0;
-    }
+    case LWS_CALLBACK_CLOSED:
+      return close_session(im->foxglove->sessions, pss->session, [&](FoxgloveSession& s) {
+        if (im->access != nullptr) im->access->close(s.info);
+        spdlog::info("foxglove session {} ({}) disconnected ({} frames skipped)", s.info.id,
+                     s.info.peer, s.frames_skipped);
+      });
 
     default:
       return 0;

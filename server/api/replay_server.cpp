@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "server/api/foxglove_session.hpp"
+#include "server/api/session_list.hpp"
 #include "server/protocol/protocol.hpp"
 #include "server/recording/mcap_reader.hpp"
 
@@ -263,15 +264,8 @@ int replay_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in,
       if (!s->outbox.empty()) lws_callback_on_writable(wsi);
       return 0;
     }
-    case LWS_CALLBACK_CLOSED: {
-      Session* s = pss->session;
-      if (s == nullptr) return 0;
-      im->sessions.erase(std::remove(im->sessions.begin(), im->sessions.end(), s),
-                         im->sessions.end());
-      delete s;
-      pss->session = nullptr;
-      return 0;
-    }
+    case LWS_CALLBACK_CLOSED:
+      return close_session(im->sessions, pss->session);
     default:
       return 0;
   }

@@ -11,6 +11,7 @@
 
 #include "server/api/access_gate.hpp"
 #include "server/api/request_headers.hpp"
+#include "server/api/session_list.hpp"
 #include "server/api/ws_internal.hpp"
 #include "server/protocol/protocol.hpp"
 #include "server/runtime/runtime.hpp"
@@ -264,17 +265,11 @@ int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
       if (im->access != nullptr) im->access->alive(pss->session->info);
       return 0;
 
-    case LWS_CALLBACK_CLOSED: {
-      WsSession* s = pss->session;
-      if (s == nullptr) return 0;
-      if (im->access != nullptr) im->access->close(s->info);
-      spdlog::info("session {} ({}) disconnected", s->info.id, s->info.peer);
-      im->sessions.erase(std::remove(im->sessions.begin(), im->sessions.end(), s),
-                         im->sessions.end());
-      delete s;
-      pss->session = nullptr;
-      return 0;
-    }
+    case LWS_CALLBACK_CLOSED:
+      return close_session(im->sessions, pss->session, [&](WsSession& s) {
+        if (im->access != nullptr) im->access->close(s.info);
+        spdlog::info("session {} ({}) disconnected", s.info.id, s.info.peer);
+      });
 
     default:
       return 0;
