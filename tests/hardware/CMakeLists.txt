@@ -27,6 +27,13 @@ add_test(NAME hardware.rmp.device_emulator_cli
          COMMAND safenav_device_emulator --rmp-link "" --laser-port 0 --duration 1 --status-period 0.4)
 set_tests_properties(hardware.rmp.device_emulator_cli PROPERTIES LABELS hardware TIMEOUT 60
   PASS_REGULAR_EXPRESSION "RMP 200 on pty /dev/pts/.*on tcp:127.0.0.1:[0-9]+.*run: safenav --base rmp:/dev/pts/[0-9]+ --laser scip-tcp:127.0.0.1:[0-9]+.*true pose")
+# Its run-time fault commands on stdin (hardware/tools/device_emulator_control): bad input is
+# refused with the reason and changes nothing, good input is confirmed (the effect on a driver
+# is server.fault_latch_on_emulators).
+add_test(NAME hardware.rmp.device_emulator_control
+         COMMAND sh -c "printf 'laser stall maybe\\nlaser stall on\\nrmp disconnect 1e9\\nbogus\\nrmp disconnect 0.2\\nlaser disconnect\\nlaser stall off\\n' | '$<TARGET_FILE:safenav_device_emulator>' --rmp-link '' --laser-port 0 --duration 2")
+set_tests_properties(hardware.rmp.device_emulator_control PROPERTIES LABELS hardware TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "control: error: laser stall needs on or off, got \"maybe\".*control: ok laser stall on.*control: error: rmp disconnect needs a duration in \\[0, 60\\] s.*control: error: unknown command \"bogus\".*control: ok rmp disconnect 0.2 s.*control: ok laser disconnect 0 s.*control: ok laser stall off")
 
 # --- simulator and SCIP 2.0 ---
 add_executable(sim_tests
