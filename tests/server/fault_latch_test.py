@@ -13,6 +13,7 @@ data returned (nav `driving` throughout). Now:
 Faults are typed on the emulator's stdin (hardware/tools/device_emulator_control.hpp); safenav
 has no test hook. Ephemeral ports, a temp dir, bounded waits, processes always killed.
 """
+import sys
 import time
 import unittest
 
@@ -42,10 +43,14 @@ class FaultLatchOnEmulators(EmulatorStack):
         c.latest_state(timeout=10, where=lambda s: s["nav"] == "driving")
         return c, goal
 
-    def assert_paused_by(self, c, fault, device_words):
-        """nav paused with `fault`, and the error event that says so names the device."""
+    def assert_paused_by(self, c, fault, device_words, since):
+        """nav paused with `fault`, and the error event that says so names the device; `since`
+        is the last state frame before the fault."""
         paused = c.latest_state(timeout=10, where=lambda s: s["nav"] == "paused")
         self.assertEqual(paused["fault"], fault, paused)
+        first = next(s for s in c.states_after(since["seq"]) if s["nav"] == "paused")
+        print("%s: nav paused %.2f s (server time) after the last frame before the fault" % (
+            fault, first["t"] - since["t"]), file=sys.stderr)
         event = c.next_of("event", timeout=10,
                           where=lambda m: m["level"] == "error" and "paused" in m["message"])
         for word in device_words:
@@ -68,6 +73,9 @@ class FaultLatchOnEmulators(EmulatorStack):
         self.assertGreater(len(true), 10)
         fastest = max(max(abs(t[4]), abs(t[5])) for t in true)
         self.assertLess(fastest, AT_REST, "the emulated base moved by itself")
+        print("%s: %d state frames over %.1f s after the device returned, all paused with command "
+              "0; fastest true speed %.4f (m/s or rad/s)" % (fault, len(watched), WATCH_AFTER_RETURN,
+                                                             fastest), file=sys.stderr)
         # The HTTP API tells the same story.
         status, _, state = self.server.http("GET", "/api/v1/state")
         self.assertEqual(status, 200)
@@ -89,11 +97,12 @@ class FaultLatchOnEmulators(EmulatorStack):
 
     def test_laser_frozen_for_a_second_pauses_until_resume(self):
         c, goal = self.start_driving()
+        before = c.states_after(0)[-1]
         frozen = time.monotonic()
         self.emu.control("laser stall on")
         time.sleep(max(0.0, 1.0 - (time.monotonic() - frozen)))
         self.emu.control("laser stall off")
-        self.assert_paused_by(c, "laser scan stale", ["laser"])
+        self.assert_paused_by(c, "laser scan stale", ["laser"], before)
         # The scans come back (the driver's link is ok, new scans arrive) ...
         c.next_of("event", timeout=20,
                   where=lambda m: m["message"].startswith("laser scans are arriving again"))
@@ -106,10 +115,11 @@ class FaultLatchOnEmulators(EmulatorStack):
 
     def test_base_link_lost_for_two_seconds_pauses_until_resume(self):
         c, goal = self.start_driving()
+        before = c.states_after(0)[-1]
         self.emu.control("rmp disconnect 2.1")
         c.latest_state(timeout=10,
                        where=lambda s: s["devices"]["base"]["link"] in ("lost", "connecting"))
-        self.assert_paused_by(c, "base link lost", ["base link"])
+        self.assert_paused_by(c, "base link lost", ["base link"], before)
         # The pty comes back, the driver reconnects and the odometry flows again ...
         c.next_of("event", timeout=20,
                   where=lambda m: m["message"].startswith("base link restored"))
