@@ -42,14 +42,11 @@ void expect_end(std::istringstream& in, const std::string& what) {
 
 const char* DeviceEmulatorControl::help() {
   return "control: commands (one per line on stdin):\n"
-         "  laser stall on|off        the sensor sends nothing (a frozen stream), commands are "
-         "read\n"
-         "  laser disconnect          drop the TCP client (the driver reconnects) or unplug the "
-         "pty\n"
-         "  laser disconnect SECONDS  ... and replug the pty after SECONDS\n"
-         "  rmp stall on|off          the base stops streaming status (commands are obeyed)\n"
-         "  rmp disconnect SECONDS    the base's pty vanishes (link removed), a new one after "
-         "SECONDS\n"
+         "  laser stall on|off        the sensor sends nothing (frozen stream)\n"
+         "  laser disconnect          drop the TCP client (the driver reconnects)\n"
+         "  laser disconnect SECONDS  pty: unplug it, replug after SECONDS\n"
+         "  rmp stall on|off          no status frames (commands still obeyed)\n"
+         "  rmp disconnect SECONDS    the pty and its link vanish, a new one after SECONDS\n"
          "  help";
 }
 
