@@ -3,6 +3,12 @@ find_package(nlohmann_json REQUIRED)
 include(GoogleTest)
 include(${CMAKE_CURRENT_SOURCE_DIR}/discover_tests.cmake)
 
+# Test sources compile at -O1 (after the build type's -O2/-O3, so it wins): the code under test
+# is the libraries', built with the build type's flags, while a GoogleTest source at -O3 costs
+# about twice the CPU of -O1 (11.5 s vs 6.0 s for test_occupancy_map.cpp) for nothing the tests
+# measure. CI builds every test twice without a compiler cache, so this is most of its budget.
+add_compile_options(-O1)
+
 # Tests find their data in the repository (tests/data, maps/default) through the source root;
 # the qp-bench set is generated into the build tree (tests/controller/CMakeLists.txt).
 add_compile_definitions(SAFENAV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
