@@ -7,6 +7,9 @@ find_package(ompl REQUIRED)
 add_library(safenav_maps STATIC
   occupancy_map.cpp
   map_loader.cpp
+  map_file.cpp
+  zone_mask.cpp
+  zone_planning.cpp
   distance_field.cpp
   clearance_map.cpp
   laser_geometry.cpp
