@@ -60,7 +60,7 @@ bool valid(const ControlInput& in) {
   if (!finite(in.pose) || !finite(in.goal) || !std::isfinite(in.velocity.v) ||
       !std::isfinite(in.velocity.omega) || in.obstacles.size < 0 ||
       in.obstacles.size > kMaxObstacles || !std::isfinite(in.command_delay) ||
-      !std::isfinite(in.scan_age)) {
+      !std::isfinite(in.scan_age) || !(in.speed_limit >= 0.0)) {
     return false;
   }
   for (const Twist2& c : in.sent_commands) {
@@ -212,8 +212,9 @@ ControlOutput Controller::step(const ControlInput& in) {
                                       : in.obstacles;
 
   // Reachable command box: the base slews at most a T per period (notes §6).
-  const Interval v_box =
-      reachable(pred.velocity.v, p.max_linear_acceleration * T, -p.max_reverse_speed, p.max_speed);
+  // A speed zone lowers the forward limit; a robot faster than it brakes at the base's rate.
+  const Interval v_box = reachable(pred.velocity.v, p.max_linear_acceleration * T,
+                                   -p.max_reverse_speed, std::min(p.max_speed, in.speed_limit));
   const Interval w_box = reachable(pred.velocity.omega, p.max_angular_acceleration * T,
                                    -p.max_yaw_rate, p.max_yaw_rate);
   const Twist2 brake{toward_zero(v_box), toward_zero(w_box)};

@@ -2,6 +2,7 @@
 // The CLF-CBF-QP controller: one call per control period, data in, data out, plus a status
 // (style.md habit 1). Pure computation: no I/O, no heap allocation in step().
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -52,6 +53,9 @@ struct ControlInput {
   /// Commands sent in the last periods, oldest first (back() = one period ago). Empty: the
   /// controller's own outputs since reset(), which is right when each is sent unchanged.
   std::span<const Twist2> sent_commands{};
+  /// [m/s] Forward speed limit of this step below max_speed (a speed zone); +inf: none. Must
+  /// be >= 0 (NaN or negative is invalid input).
+  double speed_limit{INFINITY};
 };
 
 struct ControlOutput {

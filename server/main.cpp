@@ -48,6 +48,9 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_file, "YAML config file (options below override it)")
       ->check(CLI::ExistingFile);
   app.add_option("--map", map, "map YAML (ROS map_server format); default: the bundled map");
+  std::string zones;
+  app.add_option("--zones", zones,
+                 "keepout / speed zones: a zones YAML listing Nav2 filter masks (docs/maps.md)");
   app.add_option("--listen", listen, "address to listen on (default 127.0.0.1: this machine only)");
   app.add_option("--port", port, "TCP port (default 8080; 0 picks a free one and prints it)");
   app.add_option("--base", base,
@@ -112,6 +115,7 @@ int main(int argc, char** argv) {
     nc.web_root = SAFENAV_WEB_ROOT;
     if (!config_file.empty()) load_config_file(config_file, &rc, &nc);
     if (!map.empty()) rc.map_yaml = map;
+    if (!zones.empty()) rc.zones_yaml = zones;
     if (!listen.empty()) nc.listen = listen;
     nc.listen = resolve_listen_address(nc.listen);
     if (port >= 0) nc.port = port;

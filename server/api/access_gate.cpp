@@ -46,6 +46,9 @@ json requested_value(const Command& cmd) {
       return cmd.values;
     case Op::LoadMap:
       return {{"path", cmd.path}};
+    case Op::SetZones:
+      if (!cmd.path.empty()) return {{"path", cmd.path}};
+      return {{"filters", cmd.zone_filters.size()}};
     case Op::LeaseHandover:
       return {{"to", cmd.target}};
     case Op::Subscribe:
@@ -95,6 +98,7 @@ security::Operation operation_of(Op op) {
     case Op::SetParams:
       return Operation::set_params;
     case Op::LoadMap:
+    case Op::SetZones:  // zones change where a moving robot may go: the rights of load_map
       return Operation::load_map;
     case Op::SetInitialPose:
       return Operation::set_initial_pose;

@@ -113,6 +113,19 @@ Response handle(WsServer::Impl& im, const HttpTransaction& tx) {
         return json_error(HTTP_STATUS_SERVICE_UNAVAILABLE, "unavailable", "no map loaded");
       return {HTTP_STATUS_OK, "image/png", std::string(png->begin(), png->end())};
     }
+    if (route == "/zones") return {HTTP_STATUS_OK, "application/json", rt.zones_message().dump()};
+    if (route.starts_with("/zones/") && route.ends_with(".png")) {
+      const std::string_view digits = route.substr(7, route.size() - 11);
+      std::size_t index = 0;
+      bool ok = !digits.empty() && digits.size() <= 2;
+      for (const char c : digits) {
+        ok = ok && c >= '0' && c <= '9';
+        index = index * 10 + static_cast<std::size_t>(c - '0');
+      }
+      auto png = ok ? rt.zone_png(index) : nullptr;
+      if (!png) return json_error(HTTP_STATUS_NOT_FOUND, "unavailable", "no such zone mask");
+      return {HTTP_STATUS_OK, "image/png", std::string(png->begin(), png->end())};
+    }
     if (route == "/state") {
       auto frame = std::make_unique<TelemetryFrame>();
       std::uint64_t seen = 0;

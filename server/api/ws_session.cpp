@@ -52,6 +52,7 @@ void handle_message(WsServer::Impl& im, WsSession* s, const std::string& text) {
     // Now allowed to watch: what the hello left out.
     reply.result["params_schema"] = im.runtime.hello(s->info)["params_schema"];
     reply.result["map"] = im.runtime.map_message();
+    reply.result["zones"] = im.runtime.zones_message();
   }
   if (reply.ok && cmd.op == Op::Subscribe) {
     s->rate_hz = cmd.rate_hz;
@@ -197,6 +198,7 @@ int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
         // even who operates it; the auth ack carries "control").
         hello.erase("params_schema");
         hello.erase("map");
+        hello.erase("zones");
         hello.erase("control");
       }
       im->send(s, hello.dump());

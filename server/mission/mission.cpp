@@ -15,6 +15,7 @@
 #include "hardware/sim/simulated_world.hpp"
 #include "maps/clearance_map.hpp"
 #include "maps/roadmap_planner.hpp"
+#include "maps/zone_planning.hpp"
 #include "server/nav/navigator.hpp"
 #include "server/nav/planner_worker.hpp"
 #include "server/recording/foxglove_encode.hpp"
@@ -258,15 +259,22 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   const maps::ClearanceMap& clearance = *field;
   world.set_pose(mission.initial_pose.value_or(most_open_pose(clearance)));
 
+  // Routes are planned on the map with the keepout cells made obstacles (maps/zone_planning).
+  const bool keepout = options.zones && options.zones->has_keepout();
+  const auto planning_field =
+      keepout ? std::make_shared<const maps::ClearanceMap>(maps::with_keepout(map, *options.zones))
+              : field;
   std::shared_ptr<const maps::RoadmapPlanner> planner =
-      options.planner ? options.planner
-                      : std::make_shared<const maps::RoadmapPlanner>(
-                            field, planner_config(params, options.seed, clearance));
+      options.planner && !keepout
+          ? options.planner
+          : std::make_shared<const maps::RoadmapPlanner>(
+                planning_field, planner_config(params, options.seed, *planning_field));
   NavigatorConfig nav_config;
   nav_config.laser_mount = options.laser_mount;
   if (std::isfinite(options.carrot_lookahead))
     nav_config.carrot_lookahead = options.carrot_lookahead;
   Navigator nav(params, nav_config);
+  nav.set_zones(options.zones.get());
   auto frame = std::make_unique<TelemetryFrame>();
   auto outcome = std::make_unique<PlanOutcome>();
 
@@ -352,7 +360,7 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
       }
       if (roadmap_affected(params, next)) {
         planner = std::make_shared<const maps::RoadmapPlanner>(
-            field, planner_config(next, options.seed, clearance));
+            planning_field, planner_config(next, options.seed, *planning_field));
       }
       params = next;
       nav.set_params(params);

@@ -13,6 +13,7 @@
 
 #include "controller/pose.hpp"
 #include "maps/occupancy_map.hpp"
+#include "maps/zone_mask.hpp"
 #include "server/params/server_params.hpp"
 
 namespace safenav::recording {
@@ -144,6 +145,9 @@ struct OfflineOptions {
   std::shared_ptr<const maps::RoadmapPlanner> planner;
   /// [m] NavigatorConfig::carrot_lookahead; NaN: the Navigator's default.
   double carrot_lookahead{NAN};
+  /// Keepout / speed zones (docs/maps.md "Zones"): routes are planned on the map with the
+  /// keepout cells made obstacles and the Navigator caps the speed in speed zones. Null: none.
+  std::shared_ptr<const maps::ZoneSet> zones;
 };
 
 /// Runs the mission on `map` in simulated time.

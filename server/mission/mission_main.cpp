@@ -44,7 +44,8 @@ void write_trace(const OfflineTrace& trace, const std::string& file) {
 MissionReport run_offline_file(const Mission& mission, const std::string& map, unsigned seed,
                                const std::string& laser_model, bool ideal_sim, bool trace,
                                const std::vector<std::string>& params,
-                               safenav::recording::Recorder* recorder, nlohmann::json* extra) {
+                               safenav::recording::Recorder* recorder, const std::string& zones,
+                               nlohmann::json* extra) {
   const std::filesystem::path map_path = !map.empty() ? std::filesystem::path(map)
                                          : mission.map.has_value()
                                              ? *mission.map
@@ -58,6 +59,11 @@ MissionReport run_offline_file(const Mission& mission, const std::string& map, u
   options.recorder = recorder;
   options.record_epoch_ns = safenav::recording::unix_now_ns();
   apply_param_overrides(params, &options.params);
+  if (!zones.empty()) {
+    options.zones = std::make_shared<const safenav::maps::ZoneSet>(
+        safenav::maps::ZoneSet::load(std::filesystem::path(zones)));
+    (*extra)["zones"] = zones;
+  }
   (*extra)["mode"] = "offline";
   (*extra)["map"] = map_path.string();
   (*extra)["sim"] = ideal_sim ? "ideal" : "realistic";
@@ -124,6 +130,10 @@ int main(int argc, char** argv) {
   app.add_option("--map", map,
                  "map YAML (offline; default: the mission's map, else the bundled one)")
       ->excludes(server_opt);
+  std::string zones;
+  app.add_option("--zones", zones,
+                 "offline: keepout / speed zones, a zones YAML of Nav2 filter masks (docs/maps.md)")
+      ->excludes(server_opt);
   app.add_option("--report", report_file, "write the JSON report here (default: stdout)");
   app.add_option("--trace", trace_file,
                  "offline: write every control cycle (pose, command, mode, clearances) as CSV")
@@ -164,7 +174,7 @@ int main(int argc, char** argv) {
     }
     const MissionReport report =
         offline ? run_offline_file(mission, map, seed, laser_model, ideal_sim, !trace_file.empty(),
-                                   params, recorder.get(), &extra)
+                                   params, recorder.get(), zones, &extra)
                 : run_server(mission, server, token, client_options, &extra);
     if (recorder) {
       recorder->stop();

@@ -123,6 +123,8 @@ void ControlLoop::cycle(double t) {
     roadmap_seen_ = roadmap;
   }
   while (planner_.try_take_outcome(outcome_)) navigator_.on_plan_outcome(*outcome_, t);
+  // Zones loaded on the planner thread: a pointer swap, no lock, no allocation.
+  navigator_.set_zones(planner_.zones_for_control());
 
   const hardware::BaseState base = base_.state();
   // Copied into a buffer the loop owns: no allocation per cycle.

@@ -242,6 +242,44 @@ void Navigator::latch_fault(double t, const char* what) {
        what);
 }
 
+double Navigator::speed_zone_limit(const Twist2& velocity, double t) {
+  if (zones_ == nullptr || zones_->empty()) {
+    zone_speed_limit_ = INFINITY;
+    return zone_speed_limit_;
+  }
+  // Nav2's SpeedFilter reads the mask at the robot's position (and, with its path look-ahead,
+  // along the braking distance ahead): the limit here is the lowest at the position and at
+  // points every 0.1 m along the heading up to the braking distance, so the robot is down to a
+  // zone's speed when it enters it.
+  const controller::ControllerParams& cp = params_.controller;
+  const double v = std::max(0.0, velocity.v);
+  const double braking = v * v / (2.0 * cp.max_linear_acceleration);
+  const double top = cp.max_speed;
+  double limit = INFINITY;
+  bool unknown = false;
+  const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
+  for (double d = 0.0;; d += 0.1) {
+    const double ahead = std::min(d, braking);
+    const double here = zones_->speed_limit(pose_.x + c * ahead, pose_.y + s * ahead, top);
+    if (std::isnan(here)) {
+      unknown = unknown || ahead == 0.0;  // Nav2: an unknown cell keeps the previous limit
+    } else {
+      limit = std::min(limit, here);
+    }
+    if (ahead >= braking) break;
+  }
+  if (unknown) return zone_speed_limit_;
+  if (limit != zone_speed_limit_ && std::abs(limit - zone_speed_limit_) > 1e-3) {
+    if (std::isinf(limit)) {
+      emit(EventLevel::Info, t, "speed zone: no limit");
+    } else {
+      emit(EventLevel::Info, t, "speed zone: limit %.2f m/s", limit);
+    }
+  }
+  zone_speed_limit_ = limit;
+  return limit;
+}
+
 void Navigator::handle(const NavCommand& cmd, double t) {
   // An operator's decision about the goal ends the fault latch (a resume into a fault that
   // persists latches again at the next step).
@@ -449,6 +487,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     in.command_delay = cp.actuation_delay + std::max(0.0, t - base.stamp);
     in.scan_age = std::max(0.0, base.stamp - scan->stamp);
     in.sent_commands = impl_->sent_commands();
+    in.speed_limit = speed_zone_limit(base.velocity, t);
     const bool turning = recovery.turning();
     if (turning) {
       // Recovery turn: the controller's own in-place turn (goal = here, with the route's

@@ -14,6 +14,7 @@
 #include "controller/pose.hpp"
 #include "hardware/mobile_base.hpp"
 #include "hardware/range_scanner.hpp"
+#include "maps/zone_mask.hpp"
 #include "server/nav/nav_types.hpp"
 #include "server/nav/route_progress.hpp"
 #include "server/params/server_params.hpp"
@@ -69,6 +70,12 @@ class Navigator {
   Twist2 step(double t, const hardware::BaseState& base, const hardware::LaserScan* scan,
               TelemetryFrame* frame);
 
+  /// The keepout and speed zones to honour (nullptr or empty: none). Not owned: the caller keeps
+  /// them alive and unchanged until the next call (the control loop calls this every cycle).
+  void set_zones(const maps::ZoneSet* zones) { zones_ = zones; }
+  /// [m/s] The speed zones' limit in the last driving step (+inf: none).
+  double zone_speed_limit() const { return zone_speed_limit_; }
+
   /// A route query to run, if one is wanted (taken once).
   bool take_plan_request(PlanRequest* out);
   /// The answer to a plan request; outcomes for superseded requests are ignored.
@@ -98,6 +105,8 @@ class Navigator {
   void halt(NavState state);
   /// A device fault while navigating: pause until the operator resumes (see the .cpp).
   void latch_fault(double t, const char* what);
+  /// The speed zones' limit for this step [m/s] (+inf: none): see the .cpp.
+  double speed_zone_limit(const Twist2& velocity, double t);
 
   std::unique_ptr<Impl> impl_;  // controller and route follower (allocated once, here)
   ServerParams params_;
@@ -117,6 +126,9 @@ class Navigator {
   int goal_count_{0};
   int mission_index_{0};
   int recoveries_{0};  ///< recoveries started for the current goal (for the report)
+
+  const maps::ZoneSet* zones_{nullptr};
+  double zone_speed_limit_{INFINITY};  ///< last known limit (kept over unknown mask cells)
 
   std::uint64_t next_plan_id_{1};
   std::uint64_t awaited_plan_{0};

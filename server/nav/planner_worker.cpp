@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "maps/zone_planning.hpp"
 #include "server/params/format_number.hpp"
 
 namespace safenav::server {
@@ -82,7 +83,13 @@ void to_outcome(const maps::PlanResult& result, std::uint64_t id, PlanOutcome* o
 
 PlannerWorker::PlannerWorker(std::shared_ptr<const maps::OccupancyMap> map,
                              const ServerParams& params, unsigned seed)
-    : seed_(seed), map_(std::move(map)), pending_rebuild_(params), params_(params) {}
+    : seed_(seed),
+      map_(std::move(map)),
+      pending_rebuild_(params),
+      zones_(std::make_shared<const maps::ZoneSet>()),
+      params_(params) {
+  publish_zones(zones_);
+}
 
 PlannerWorker::~PlannerWorker() { stop(); }
 
@@ -129,6 +136,83 @@ void PlannerWorker::request_load_map(const std::filesystem::path& yaml) {
   wakeup_.notify_one();
 }
 
+void PlannerWorker::request_zones(ZonesRequest request) {
+  {
+    std::lock_guard lock(mutex_);
+    pending_zones_ = std::move(request);
+    build_cancel_.request_stop();
+  }
+  wakeup_.notify_one();
+}
+
+std::shared_ptr<const maps::ZoneSet> PlannerWorker::zones() const {
+  std::lock_guard lock(mutex_);
+  return zones_;
+}
+
+const maps::ZoneSet* PlannerWorker::zones_for_control() {
+  const ZonesSnapshot* snapshot = published_zones_.load(std::memory_order_acquire);
+  if (snapshot == nullptr) return nullptr;
+  control_zones_version_.store(snapshot->version, std::memory_order_release);
+  return snapshot->zones.get();
+}
+
+void PlannerWorker::publish_zones(std::shared_ptr<const maps::ZoneSet> zones) {
+  std::lock_guard lock(mutex_);
+  zones_ = zones;
+  auto snapshot = std::make_unique<ZonesSnapshot>();
+  snapshot->version = zones_version_.load() + 1;
+  snapshot->zones = std::move(zones);
+  published_zones_.store(snapshot.get(), std::memory_order_release);
+  zones_version_.store(snapshot->version);
+  snapshots_.push_back(std::move(snapshot));
+  // Older sets the control thread can no longer be using: it took a newer one since.
+  const std::uint64_t taken = control_zones_version_.load(std::memory_order_acquire);
+  std::erase_if(snapshots_, [&](const auto& s) {
+    return s->version < taken && s.get() != published_zones_.load();
+  });
+}
+
+std::shared_ptr<const maps::ZoneSet> PlannerWorker::build_zones(const ZonesRequest& request) {
+  if (request.file)
+    return std::make_shared<const maps::ZoneSet>(maps::ZoneSet::load(*request.file));
+  std::vector<maps::ZoneMask> masks;
+  for (const ZoneMaskData& m : request.masks) {
+    const std::span<const std::uint8_t> image(m.image.data(), m.image.size());
+    masks.push_back(maps::ZoneMask::parse(m.yaml, image, m.info, m.name));
+  }
+  return std::make_shared<const maps::ZoneSet>(std::move(masks), "(sent by a client)");
+}
+
+maps::PlanResult PlannerWorker::plan_route(const PlanRequest& request, std::stop_token stop) const {
+  // (No field: a new map whose roadmap is still being built; the old roadmap answers alone.)
+  if (!planning_clearance_ || planning_clearance_ == clearance_ ||
+      planner_->is_valid(request.start.x, request.start.y)) {
+    return planner_->plan(request.start, request.goal, stop);
+  }
+  // The start is inside a keepout zone (or too close to one): leave it the shortest way, then
+  // route from where it ends.
+  const double required = planner_->config().required_clearance();
+  const std::vector<maps::Point2> exit = maps::keepout_exit(
+      *clearance_, *planning_clearance_, required, {request.start.x, request.start.y});
+  if (exit.size() < 2) return planner_->plan(request.start, request.goal, stop);
+  const Pose2 from{exit.back().x, exit.back().y, request.start.yaw};
+  maps::PlanResult result = planner_->plan(from, request.goal, stop);
+  if (result.status != maps::PlanStatus::Exact) return result;
+  std::vector<Pose2> route;
+  for (std::size_t i = 0; i + 1 < exit.size(); ++i) {
+    const double yaw = std::atan2(exit[i + 1].y - exit[i].y, exit[i + 1].x - exit[i].x);
+    route.push_back({exit[i].x, exit[i].y, yaw});
+    if (i > 0) result.length += std::hypot(exit[i].x - exit[i - 1].x, exit[i].y - exit[i - 1].y);
+  }
+  result.length +=
+      std::hypot(exit.back().x - exit[exit.size() - 2].x, exit.back().y - exit[exit.size() - 2].y);
+  route.insert(route.end(), result.waypoints.begin(), result.waypoints.end());
+  result.waypoints = std::move(route);
+  result.message = "leaving the keepout zone the robot is in first";
+  return result;
+}
+
 std::shared_ptr<const maps::OccupancyMap> PlannerWorker::map() const {
   std::lock_guard lock(mutex_);
   return map_;
@@ -141,7 +225,8 @@ std::vector<PlannerNotice> PlannerWorker::take_notices() {
   return out;
 }
 
-void PlannerWorker::notice(EventLevel level, std::string message, bool map_changed) {
+void PlannerWorker::notice(EventLevel level, std::string message, bool map_changed,
+                           bool zones_changed) {
   if (level == EventLevel::Error) {
     spdlog::error("planner: {}", message);
   } else {
@@ -149,7 +234,7 @@ void PlannerWorker::notice(EventLevel level, std::string message, bool map_chang
   }
   {
     std::lock_guard lock(mutex_);
-    notices_.push_back({level, std::move(message), map_changed});
+    notices_.push_back({level, std::move(message), map_changed, zones_changed});
   }
   if (wake_) wake_();
 }
@@ -159,12 +244,24 @@ bool PlannerWorker::rebuild(const std::shared_ptr<const maps::OccupancyMap>& map
   if (clearance_map_ != map) {
     clearance_ = std::make_shared<const maps::ClearanceMap>(*map);
     clearance_map_ = map;
+    planning_clearance_.reset();
+  }
+  // The field with the keepout cells as obstacles: taken over only with the roadmap built on
+  // it, so that plan_route() always sees the field of the roadmap in use.
+  const std::shared_ptr<const maps::ZoneSet> zones = this->zones();
+  std::shared_ptr<const maps::ClearanceMap> planning = planning_clearance_;
+  if (!planning || planning_zones_ != zones) {
+    planning = zones->has_keepout()
+                   ? std::make_shared<const maps::ClearanceMap>(maps::with_keepout(*map, *zones))
+                   : clearance_;
   }
   auto planner = std::make_unique<maps::RoadmapPlanner>(
-      clearance_, planner_config(params, seed_, *clearance_), stop);
+      planning, planner_config(params, seed_, *planning), stop);
   const maps::BuildReport& report = planner->build_report();
   if (report.status == maps::PlanStatus::Cancelled) return false;  // a newer request replaces it
   planner_ = std::move(planner);
+  planning_clearance_ = std::move(planning);
+  planning_zones_ = zones;
   roadmap_version_.fetch_add(1);
   notice(report.status == maps::PlanStatus::Exact ? EventLevel::Info : EventLevel::Warn,
          "roadmap ready: " + std::to_string(report.milestones) + " milestones, " +
@@ -178,6 +275,29 @@ bool PlannerWorker::rebuild(const std::shared_ptr<const maps::OccupancyMap>& map
 void PlannerWorker::run(std::stop_token stop) {
   std::unique_lock lock(mutex_);
   while (!stop.stop_requested()) {
+    if (pending_zones_) {
+      const ZonesRequest request = std::move(*pending_zones_);
+      pending_zones_.reset();
+      lock.unlock();
+      try {
+        auto zones = build_zones(request);
+        const std::size_t count = zones->masks().size();
+        const std::string from = zones->source().string();
+        publish_zones(std::move(zones));
+        lock.lock();
+        if (!pending_rebuild_) pending_rebuild_ = params_;  // keepout changes the roadmap
+        lock.unlock();
+        notice(EventLevel::Info,
+               count == 0 ? std::string("zones cleared")
+                          : "zones loaded: " + std::to_string(count) + " mask(s) from " + from,
+               false, true);
+      } catch (const std::exception& e) {
+        notice(EventLevel::Error,
+               std::string("zones not loaded, keeping the current ones: ") + e.what());
+      }
+      lock.lock();
+      continue;
+    }
     if (pending_map_) {
       const std::filesystem::path path = *pending_map_;
       pending_map_.reset();
@@ -235,7 +355,7 @@ void PlannerWorker::run(std::stop_token stop) {
         outcome->message.assign("no roadmap: the map could not be prepared for planning");
       } else {
         try {
-          const maps::PlanResult result = planner_->plan(request.start, request.goal, stop);
+          const maps::PlanResult result = plan_route(request, stop);
           to_outcome(result, request.id, outcome.get());
         } catch (const std::exception& e) {
           outcome->id = request.id;
@@ -249,9 +369,11 @@ void PlannerWorker::run(std::stop_token stop) {
       }
     }
     lock.lock();
-    if (!any && !pending_map_ && !pending_rebuild_) {
-      wakeup_.wait_for(lock, stop, std::chrono::milliseconds(20),
-                       [&] { return pending_map_.has_value() || pending_rebuild_.has_value(); });
+    if (!any && !pending_map_ && !pending_rebuild_ && !pending_zones_) {
+      wakeup_.wait_for(lock, stop, std::chrono::milliseconds(20), [&] {
+        return pending_map_.has_value() || pending_rebuild_.has_value() ||
+               pending_zones_.has_value();
+      });
     }
   }
 }

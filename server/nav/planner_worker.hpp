@@ -19,6 +19,7 @@
 
 #include "maps/occupancy_map.hpp"
 #include "maps/roadmap_planner.hpp"
+#include "maps/zone_mask.hpp"
 #include "server/nav/mailbox.hpp"
 #include "server/nav/nav_types.hpp"
 #include "server/params/server_params.hpp"
@@ -44,6 +45,21 @@ struct PlannerNotice {
   EventLevel level{EventLevel::Info};
   std::string message;
   bool map_changed{false};
+  bool zones_changed{false};  ///< new zones are in use (send a "zones" message)
+};
+
+/// One zone mask given in memory (the API's set_zones): its map_server YAML and image bytes.
+struct ZoneMaskData {
+  maps::ZoneFilterInfo info;
+  std::string yaml;
+  std::vector<std::uint8_t> image;
+  std::string name;  ///< labels errors, e.g. "keepout_mask.yaml"
+};
+
+/// A zones change for the planner thread: a zones file, or masks in memory; neither clears them.
+struct ZonesRequest {
+  std::optional<std::filesystem::path> file;
+  std::vector<ZoneMaskData> masks;
 };
 
 class PlannerWorker {
@@ -67,6 +83,21 @@ class PlannerWorker {
   /// Any thread: load the map at `yaml`, then rebuild the roadmap on it.
   void request_load_map(const std::filesystem::path& yaml);
 
+  /// Any thread: load these zones (on the planner thread: a bad file keeps the current zones and
+  /// queues an error notice), then rebuild the roadmap with their keepout cells as obstacles.
+  void request_zones(ZonesRequest request);
+  /// Before start(): use these zones from the first roadmap on (already loaded and checked).
+  void set_initial_zones(std::shared_ptr<const maps::ZoneSet> zones) {
+    publish_zones(std::move(zones));
+  }
+  /// Any thread: the zones in use (never null; empty when there are none).
+  std::shared_ptr<const maps::ZoneSet> zones() const;
+  std::uint64_t zones_version() const { return zones_version_.load(); }
+  /// Control thread only: the zones in use, without waiting or allocating. The pointer stays
+  /// valid until the next call (the planner thread frees a zone set only once the control
+  /// thread has taken a newer one).
+  const maps::ZoneSet* zones_for_control();
+
   /// Increments whenever a new roadmap (new map or clearance) is in use.
   std::uint64_t roadmap_version() const { return roadmap_version_.load(); }
   bool roadmap_ready() const { return roadmap_version_.load() > 0; }
@@ -88,7 +119,14 @@ class PlannerWorker {
   /// Builds a roadmap for `map`; false if cancelled by a newer request.
   bool rebuild(const std::shared_ptr<const maps::OccupancyMap>& map, const ServerParams& params,
                std::stop_token stop);
-  void notice(EventLevel level, std::string message, bool map_changed = false);
+  void notice(EventLevel level, std::string message, bool map_changed = false,
+              bool zones_changed = false);
+  /// Builds the zones of a request (throws with the reason).
+  static std::shared_ptr<const maps::ZoneSet> build_zones(const ZonesRequest& request);
+  /// Makes `zones` the ones in use (worker thread).
+  void publish_zones(std::shared_ptr<const maps::ZoneSet> zones);
+  /// A route that first leaves a keepout zone the start is in (worker thread).
+  maps::PlanResult plan_route(const PlanRequest& request, std::stop_token stop) const;
 
   unsigned seed_;
   BoundedQueue<PlanRequest, 8> requests_;
@@ -99,6 +137,8 @@ class PlannerWorker {
   std::shared_ptr<const maps::OccupancyMap> map_;     // GUARDED_BY(mutex_)
   std::optional<ServerParams> pending_rebuild_;       // GUARDED_BY(mutex_)
   std::optional<std::filesystem::path> pending_map_;  // GUARDED_BY(mutex_)
+  std::optional<ZonesRequest> pending_zones_;         // GUARDED_BY(mutex_)
+  std::shared_ptr<const maps::ZoneSet> zones_;        // GUARDED_BY(mutex_)
   std::stop_source build_cancel_;                     // GUARDED_BY(mutex_)
   std::vector<PlannerNotice> notices_;                // GUARDED_BY(mutex_)
   ServerParams params_;                               // GUARDED_BY(mutex_)
@@ -107,6 +147,21 @@ class PlannerWorker {
   // Worker thread only: the clearance field of clearance_map_ (depends on the map only).
   std::shared_ptr<const maps::ClearanceMap> clearance_;
   std::shared_ptr<const maps::OccupancyMap> clearance_map_;
+  // Worker thread only: the field the roadmap is built on: clearance_ itself, or that of the map
+  // with the keepout cells of planning_zones_ made obstacles.
+  std::shared_ptr<const maps::ClearanceMap> planning_clearance_;
+  std::shared_ptr<const maps::ZoneSet> planning_zones_;
+  std::shared_ptr<const maps::ClearanceMap> planner_clearance_;  ///< the field planner_ uses
+  std::shared_ptr<const maps::ClearanceMap> planner_world_;      ///< its map's own (no keepout)
+  // Zone sets handed to the control thread: kept until it has taken a newer one.
+  struct ZonesSnapshot {
+    std::uint64_t version{0};
+    std::shared_ptr<const maps::ZoneSet> zones;
+  };
+  std::vector<std::unique_ptr<ZonesSnapshot>> snapshots_;  // GUARDED_BY(mutex_)
+  std::atomic<const ZonesSnapshot*> published_zones_{nullptr};
+  std::atomic<std::uint64_t> control_zones_version_{0};
+  std::atomic<std::uint64_t> zones_version_{0};
   std::atomic<std::uint64_t> roadmap_version_{0};
   std::atomic<std::uint64_t> map_version_{1};
   std::function<void()> wake_;

@@ -30,6 +30,7 @@ constexpr OpName kOps[] = {
     {protocol::op::kSetParams, Op::SetParams},
     {protocol::op::kGetParams, Op::GetParams},
     {protocol::op::kLoadMap, Op::LoadMap},
+    {protocol::op::kSetZones, Op::SetZones},
     {protocol::op::kSetInitialPose, Op::SetInitialPose},
     {protocol::op::kSubscribe, Op::Subscribe},
     {protocol::op::kAuth, Op::Auth},
@@ -45,6 +46,41 @@ constexpr OpName kOps[] = {
 CommandError error(ErrorCode code, std::string message, const json& id = nullptr,
                    std::string op = {}) {
   return CommandError{code, std::move(message), id, std::move(op)};
+}
+
+/// Standard base64 (RFC 4648, padding required); false on any other character or length.
+bool decode_base64(std::string_view text, std::vector<std::uint8_t>* out) {
+  auto value = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  if (text.size() % 4 != 0) return false;
+  out->clear();
+  out->reserve(text.size() / 4 * 3);
+  for (std::size_t i = 0; i < text.size(); i += 4) {
+    int v[4];
+    int pad = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = text[i + static_cast<std::size_t>(k)];
+      if (c == '=' && i + 4 == text.size() && k >= 2) {
+        v[k] = 0;
+        ++pad;
+      } else if (pad > 0 || (v[k] = value(c)) < 0) {
+        return false;
+      }
+    }
+    const std::uint32_t n =
+        (static_cast<std::uint32_t>(v[0]) << 18) | (static_cast<std::uint32_t>(v[1]) << 12) |
+        (static_cast<std::uint32_t>(v[2]) << 6) | static_cast<std::uint32_t>(v[3]);
+    out->push_back(static_cast<std::uint8_t>(n >> 16));
+    if (pad < 2) out->push_back(static_cast<std::uint8_t>(n >> 8));
+    if (pad < 1) out->push_back(static_cast<std::uint8_t>(n));
+  }
+  return true;
 }
 
 std::string shorten(std::string s) {
@@ -313,6 +349,60 @@ ParseResult parse_command_json(const json& message) {
       cmd.path = it->get<std::string>();
       if (cmd.path.size() > protocol::kMaxPathLength) return invalid("path is too long");
       if (cmd.path.find('\0') != std::string::npos) return invalid("path contains a NUL");
+      break;
+    }
+    case Op::SetZones: {
+      if (!check_keys({"path", "filters"})) return invalid("unknown field '" + shorten(bad) + "'");
+      const auto path = message.find("path");
+      const auto filters = message.find("filters");
+      if ((path == message.end()) == (filters == message.end())) {
+        return invalid("give either path (a zones file) or filters (a list of masks)");
+      }
+      if (path != message.end()) {
+        if (!path->is_string() || path->get_ref<const std::string&>().empty()) {
+          return invalid("path must be a non-empty string");
+        }
+        cmd.path = path->get<std::string>();
+        if (cmd.path.size() > protocol::kMaxPathLength) return invalid("path is too long");
+        if (cmd.path.find('\0') != std::string::npos) return invalid("path contains a NUL");
+        break;
+      }
+      if (!filters->is_array() || filters->size() > protocol::kMaxZoneFilters) {
+        return invalid("filters must be a list of at most " +
+                       std::to_string(protocol::kMaxZoneFilters) + " masks");
+      }
+      for (std::size_t i = 0; i < filters->size(); ++i) {
+        const json& f = (*filters)[i];
+        const std::string which = "filters[" + std::to_string(i) + "]";
+        if (!f.is_object()) return invalid(which + " must be an object");
+        if (!only_keys(f, {"type", "base", "multiplier", "yaml", "image"}, &bad)) {
+          return invalid(which + ": unknown field '" + shorten(bad) + "'");
+        }
+        ZoneFilterCommand z;
+        const auto type = f.find("type");
+        if (type == f.end() || !type->is_number_integer() || type->get<int>() < 0 ||
+            type->get<int>() > 2) {
+          return invalid(which + ".type must be 0 (keepout), 1 (speed %) or 2 (speed m/s)");
+        }
+        z.type = type->get<int>();
+        // base and multiplier default to 0 and 1 (Nav2's speed filter defaults).
+        if (f.contains("base") && !read_number(f, "base", which + ".", &z.base, &why))
+          return invalid(why);
+        if (f.contains("multiplier") &&
+            !read_number(f, "multiplier", which + ".", &z.multiplier, &why))
+          return invalid(why);
+        const auto yaml = f.find("yaml");
+        const auto image = f.find("image");
+        if (yaml == f.end() || !yaml->is_string() || yaml->get_ref<const std::string&>().empty()) {
+          return invalid(which + ".yaml (the mask's map_server YAML text) is missing");
+        }
+        z.yaml = yaml->get<std::string>();
+        if (image == f.end() || !image->is_string() ||
+            !decode_base64(image->get_ref<const std::string&>(), &z.image) || z.image.empty()) {
+          return invalid(which + ".image must be the mask image file in base64");
+        }
+        cmd.zone_filters.push_back(std::move(z));
+      }
       break;
     }
     case Op::Subscribe: {

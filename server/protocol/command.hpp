@@ -4,6 +4,7 @@
 // returned to that client. It never throws and never touches server state (fuzz target
 // `api_command`).
 
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -26,6 +27,7 @@ enum class Op {
   SetParams,
   GetParams,
   LoadMap,
+  SetZones,  ///< keepout / speed zones (Nav2 filter masks): a zones file or masks inline
   SetInitialPose,
   Subscribe,
   Auth,           ///< present a token (server/security/)
@@ -44,6 +46,16 @@ bool is_session_op(Op op);
 
 std::string_view to_string(Op op);
 
+/// One filter mask of set_zones, as sent: Nav2 filter info and the mask's map_server YAML and
+/// image (decoded from base64; checked as a mask on the planner thread).
+struct ZoneFilterCommand {
+  int type{0};  ///< 0 keepout, 1 speed limit in %, 2 speed limit in m/s
+  double base{0.0};
+  double multiplier{1.0};
+  std::string yaml;
+  std::vector<std::uint8_t> image;
+};
+
 /// A syntactically valid command. Only the fields of its op are meaningful.
 struct Command {
   Op op{Op::Cancel};
@@ -52,10 +64,11 @@ struct Command {
   std::vector<Pose2> goals;  ///< mission, 1..kMaxMissionGoals
   std::string reason;        ///< estop, at most kMaxReasonLength characters
   nlohmann::json values;     ///< set_params: an object (checked against the table later)
-  std::string path;          ///< load_map
-  std::string token;         ///< auth (never logged)
-  std::string target;        ///< lease_handover: the receiving session id
-  double rate_hz{protocol::kDefaultRateHz};  ///< subscribe, kMinRateHz..kMaxRateHz
+  std::string path;          ///< load_map; set_zones (a zones file), else `zone_filters`
+  std::vector<ZoneFilterCommand> zone_filters;  ///< set_zones without a path (empty: clear)
+  std::string token;                            ///< auth (never logged)
+  std::string target;                           ///< lease_handover: the receiving session id
+  double rate_hz{protocol::kDefaultRateHz};     ///< subscribe, kMinRateHz..kMaxRateHz
 };
 
 /// Why a message was refused; `id` and `op` are echoed when they could be read.

@@ -20,6 +20,8 @@ inline constexpr std::size_t kMaxMissionGoals = 64;
 /// Longest estop reason / map path kept [characters].
 inline constexpr std::size_t kMaxReasonLength = 160;
 inline constexpr std::size_t kMaxPathLength = 512;
+/// set_zones: most masks in one message (Nav2 has one filter per costmap plugin).
+inline constexpr std::size_t kMaxZoneFilters = 16;
 /// Longest auth token / session id accepted [characters].
 inline constexpr std::size_t kMaxTokenLength = 256;
 inline constexpr std::size_t kMaxSessionIdLength = 64;
@@ -43,6 +45,7 @@ inline constexpr std::string_view kRelease = "release";
 inline constexpr std::string_view kSetParams = "set_params";
 inline constexpr std::string_view kGetParams = "get_params";
 inline constexpr std::string_view kLoadMap = "load_map";
+inline constexpr std::string_view kSetZones = "set_zones";
 inline constexpr std::string_view kSetInitialPose = "set_initial_pose";
 inline constexpr std::string_view kSubscribe = "subscribe";
 inline constexpr std::string_view kAuth = "auth";
@@ -62,6 +65,7 @@ inline constexpr std::string_view kError = "error";
 inline constexpr std::string_view kState = "state";
 inline constexpr std::string_view kParams = "params";
 inline constexpr std::string_view kMap = "map";
+inline constexpr std::string_view kZones = "zones";
 inline constexpr std::string_view kEvent = "event";
 }  // namespace type
 

@@ -272,6 +272,13 @@ json command_fields(const server::Command& cmd) {
     case Op::LoadMap:
       c["path"] = cmd.path;
       break;
+    case Op::SetZones:
+      if (!cmd.path.empty()) {
+        c["path"] = cmd.path;
+      } else {
+        c["filters"] = cmd.zone_filters.size();
+      }
+      break;
     case Op::Subscribe:
       c["rate_hz"] = cmd.rate_hz;
       break;

@@ -138,6 +138,11 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
     im.navigator->handle(init, 0.0);
   }
   im.planner = std::make_unique<PlannerWorker>(im.initial_map, im.params, im.config.seed);
+  if (!im.config.zones_yaml.empty()) {
+    // Loaded here, before anything runs: a bad zones file stops the start with its reason.
+    im.planner->set_initial_zones(
+        std::make_shared<const maps::ZoneSet>(maps::ZoneSet::load(im.config.zones_yaml)));
+  }
   if (im.devices->world) {
     // load_map in simulation moves the robot into the new world: the simulated laser and the
     // collision check see the new map, the robot stands at its most open point, at rest, and
@@ -325,6 +330,29 @@ Reply Runtime::Impl::execute(const Command& cmd) {
       planner->request_load_map(path);
       return Reply::accepted({{"loading", cmd.path}});
     }
+    case Op::SetZones: {
+      ZonesRequest request;
+      if (!cmd.path.empty()) {
+        std::string why;
+        const auto path = resolve_map(cmd.path, &why);
+        if (path.empty()) return Reply::refused(ErrorCode::InvalidField, why);
+        request.file = path;
+      }
+      for (std::size_t i = 0; i < cmd.zone_filters.size(); ++i) {
+        const ZoneFilterCommand& f = cmd.zone_filters[i];
+        ZoneMaskData mask;
+        mask.info = {static_cast<maps::ZoneFilterType>(f.type), f.base, f.multiplier};
+        mask.yaml = f.yaml;
+        mask.image = f.image;
+        mask.name = "filters[" + std::to_string(i) + "]";
+        request.masks.push_back(std::move(mask));
+      }
+      // Decoded and checked on the planner thread: a "zones" message follows (or an error event).
+      const std::size_t count = request.masks.size();
+      planner->request_zones(std::move(request));
+      if (!cmd.path.empty()) return Reply::accepted({{"loading", cmd.path}});
+      return Reply::accepted({{"filters", count}});
+    }
     case Op::Subscribe:
     case Op::Heartbeat:
       return Reply::accepted();
@@ -359,6 +387,37 @@ json Runtime::map_message() const {
           {"source", map->source().filename().string()}};
 }
 
+json Runtime::zones_message() const {
+  const auto zones = impl_->planner->zones();
+  const auto v = impl_->planner->zones_version();
+  json filters = json::array();
+  for (std::size_t i = 0; i < zones->masks().size(); ++i) {
+    const maps::ZoneMask& m = zones->masks()[i];
+    const maps::GridFrame& f = m.frame();
+    filters.push_back({{"type", static_cast<int>(m.info().type)},
+                       {"kind", maps::to_string(m.info().type)},
+                       {"base", m.info().base},
+                       {"multiplier", m.info().multiplier},
+                       {"width", f.width},
+                       {"height", f.height},
+                       {"resolution", f.resolution},
+                       {"origin", {f.origin.x, f.origin.y, 0.0}},
+                       {"image", std::string(protocol::kApiPrefix) + "/zones/" + std::to_string(i) +
+                                     ".png?v=" + std::to_string(v)}});
+  }
+  return {{"type", protocol::type::kZones},
+          {"version", v},
+          {"source", zones->source().filename().string()},
+          {"filters", filters}};
+}
+
+std::shared_ptr<const std::vector<std::uint8_t>> Runtime::zone_png(std::size_t index) const {
+  const auto zones = impl_->planner->zones();
+  if (index >= zones->masks().size()) return nullptr;
+  return std::make_shared<const std::vector<std::uint8_t>>(
+      maps::encode_mask_png(zones->masks()[index]));
+}
+
 json Runtime::hello(const SessionInfo& session) const {
   return {{"type", protocol::type::kHello},
           {"protocol", protocol::kVersion},
@@ -367,6 +426,7 @@ json Runtime::hello(const SessionInfo& session) const {
           {"role", session.role},
           {"params_schema", impl_->table.schema(impl_->params)},
           {"map", map_message()},
+          {"zones", zones_message()},
           {"roadmap_ready", impl_->planner->roadmap_ready()}};
 }
 
@@ -436,6 +496,7 @@ void Runtime::drain_notices(std::vector<std::string>* out) {
                         {"t", steady_now() - impl_->start_time}}
                        .dump());
     if (n.map_changed) out->push_back(map_message().dump());
+    if (n.zones_changed) out->push_back(zones_message().dump());
   }
 }
 

@@ -74,6 +74,12 @@ class Runtime {
   nlohmann::json hello(const SessionInfo& session) const;
   nlohmann::json params_message() const;
   nlohmann::json map_message() const;
+  /// The zones in use: {"type":"zones","version","source","filters":[{type, kind, base,
+  /// multiplier, width, height, resolution, origin, image}]} (docs/api.md).
+  nlohmann::json zones_message() const;
+  /// Zone mask `index` as a PNG in Nav2's raw mode (grey = mask value, 255 = unknown); null
+  /// if there is no such mask.
+  std::shared_ptr<const std::vector<std::uint8_t>> zone_png(std::size_t index) const;
   nlohmann::json health() const;
   /// The "devices" object of the state message (base and laser link, mode, faults).
   nlohmann::json devices() const;

@@ -188,6 +188,8 @@ void load_config_file(const std::filesystem::path& file, RuntimeConfig* rc, Netw
     const YAML::Node& v = item.second;
     if (key == "map") {
       rc->map_yaml = resolve(text(v, key));
+    } else if (key == "zones") {
+      rc->zones_yaml = resolve(text(v, key));
     } else if (key == "maps_root") {
       rc->maps_root = resolve(text(v, key));
     } else if (key == "base") {

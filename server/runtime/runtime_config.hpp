@@ -39,6 +39,9 @@ LaserSpec parse_laser_spec(const std::string& text);
 
 struct RuntimeConfig {
   std::filesystem::path map_yaml;  ///< empty = the bundled default map
+  /// Keepout / speed zones (a zones file of Nav2 filter masks, docs/maps.md "Zones"); empty:
+  /// none. A bad file stops the start with the reason.
+  std::filesystem::path zones_yaml;
   BaseSpec base;
   LaserSpec laser;
   std::string laser_model{"UTM-30LX"};  ///< URG-04LX | UTM-30LX | UST-10LX

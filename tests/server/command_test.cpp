@@ -188,3 +188,55 @@ TEST(Command, OversizedMessageIsRefusedUnread) {
 
 }  // namespace
 }  // namespace safenav::server
+
+namespace safenav::server {
+namespace {
+
+// set_zones (docs/api.md): a zones file or masks inline (base64 image), nothing half parsed.
+TEST(Command, SetZonesTakesAPathOrMasks) {
+  EXPECT_EQ(ok(R"({"op":"set_zones","path":"default/zones/depot_zones.yaml"})").path,
+            "default/zones/depot_zones.yaml");
+  // "UDUK" is base64 of "P5\n" (3 bytes), "UDU=" of "P5" (2 bytes, one pad).
+  const Command c = ok(
+      R"({"op":"set_zones","filters":[{"type":2,"multiplier":0.01,"yaml":"image: m.png\n","image":"UDUK"},
+                                       {"type":0,"yaml":"x","image":"UDU="}]})");
+  ASSERT_EQ(c.zone_filters.size(), 2u);
+  EXPECT_EQ(c.zone_filters[0].type, 2);
+  EXPECT_DOUBLE_EQ(c.zone_filters[0].base, 0.0);
+  EXPECT_DOUBLE_EQ(c.zone_filters[0].multiplier, 0.01);
+  EXPECT_EQ(c.zone_filters[0].image, (std::vector<std::uint8_t>{'P', '5', '\n'}));
+  EXPECT_EQ(c.zone_filters[1].image, (std::vector<std::uint8_t>{'P', '5'}));
+  EXPECT_DOUBLE_EQ(c.zone_filters[1].multiplier, 1.0);
+  EXPECT_TRUE(ok(R"({"op":"set_zones","filters":[]})").zone_filters.empty());
+
+  EXPECT_THAT(bad(R"({"op":"set_zones"})").message, HasSubstr("either path"));
+  EXPECT_THAT(bad(R"({"op":"set_zones","path":"a.yaml","filters":[]})").message,
+              HasSubstr("either path"));
+  EXPECT_THAT(bad(R"({"op":"set_zones","filters":[{"type":3,"yaml":"x","image":"UDU="}]})").message,
+              HasSubstr("type must be 0"));
+  EXPECT_THAT(
+      bad(R"({"op":"set_zones","filters":[{"type":0.5,"yaml":"x","image":"UDU="}]})").message,
+      HasSubstr("type must be 0"));
+  EXPECT_THAT(bad(R"({"op":"set_zones","filters":[{"type":0,"yaml":"x","image":"UDU"}]})").message,
+              HasSubstr("base64"));
+  EXPECT_THAT(bad(R"({"op":"set_zones","filters":[{"type":0,"yaml":"x","image":"U=DU"}]})").message,
+              HasSubstr("base64"));
+  EXPECT_THAT(bad(R"({"op":"set_zones","filters":[{"type":0,"yaml":"x","image":"UD!U"}]})").message,
+              HasSubstr("base64"));
+  EXPECT_THAT(bad(R"({"op":"set_zones","filters":[{"type":0,"image":"UDU="}]})").message,
+              HasSubstr("yaml"));
+  EXPECT_THAT(bad(R"({"op":"set_zones","filters":[{"type":0,"yaml":"x","image":"UDU=","mult":1}]})")
+                  .message,
+              HasSubstr("unknown field 'mult'"));
+  EXPECT_THAT(
+      bad(R"({"op":"set_zones","filters":[{"type":1,"base":"a","yaml":"x","image":"UDU="}]})")
+          .message,
+      HasSubstr("base"));
+  std::string many = R"({"op":"set_zones","filters":[)";
+  for (int i = 0; i < 17; ++i)
+    many += std::string(i ? "," : "") + R"({"type":0,"yaml":"x","image":"UDU="})";
+  EXPECT_THAT(bad(many + "]}").message, HasSubstr("at most 16"));
+}
+
+}  // namespace
+}  // namespace safenav::server
