@@ -18,6 +18,7 @@ import { ParamsPanel } from './params.js';
 import { StatusPanel } from './status_panel.js';
 import { EventLog } from './event_log.js';
 import { MissionPanel } from './mission_panel.js';
+import { ZonesPanel } from './zones_panel.js';
 import { NavPanel } from './nav_panel.js';
 import { EstopControl } from './estop.js';
 import { AccessState } from './access.js';
@@ -61,8 +62,19 @@ const mapLayer = new MapLayer((message) => {
   scene.invalidate('map');
 });
 mapLayer.requestHeaders = tokenStore.headers;
-for (const layer of [mapLayer, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
+// Zones: drawn above the map, below everything the robot does (zones_panel.js). Its layer is
+// added first and its input attached once the input canvas exists.
+const zoneLayerRef = { name: 'zones', draw: (...a) => zones?.layer().draw(...a) };
+for (const layer of [mapLayer, zoneLayerRef, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
 const inputCanvas = scene.addLayer(previewLayer, { className: 'input' });
+const zones = new ZonesPanel({
+  shape: $('zone-shape'), kind: $('zone-kind'), value: $('zone-value'), list: $('zone-list'),
+  send: $('zone-send'), download: $('zone-download'), clear: $('zone-clear'), status: $('zone-status'),
+}, {
+  canvas: inputCanvas, view, map: () => mapLayer.meta, headers: tokenStore.headers,
+  request: (op, fields) => command(op, fields, null), log: (level, text) => log.add(level, text),
+  invalidate: () => scene.invalidate('zones'), active: () => input.tool === 'zone',
+});
 
 function fitToMap() {
   const b = mapLayer.bounds();
@@ -160,10 +172,14 @@ $('cancel-btn').addEventListener('click', () => command('cancel', {}, 'goal canc
 window.addEventListener('keydown', (e) => {
   if (e.target instanceof HTMLInputElement || e.ctrlKey || e.metaKey || e.altKey) return;
   const key = e.key.toLowerCase();
-  if (key === 'escape') input.cancel();
+  if (key === 'escape') {
+    input.cancel();
+    zones.cancel();
+  }
   else if (key === 'g') setTool('goal');
   else if (key === 'i') setTool('pose');
   else if (key === 'h') setTool('pan');
+  else if (key === 'z') setTool('zone');
   else if (key === 'f') fitToMap();
 });
 
@@ -184,6 +200,7 @@ const signIn = new SignIn(conn, access, (level, text) => log.add(level, text), (
     fitPending ||= mapLayer.meta?.image !== ack.map.image;
     mapLayer.setMap(ack.map);
   }
+  if (ack.zones) zones.setServerZones(ack.zones);
 });
 const controlPanel = new ControlPanel(access, {
   act: (op, fields, describe) => command(op, fields, describe).catch(() => {}),
@@ -255,6 +272,12 @@ conn.addEventListener('hello', (e) => {
   // A reconnect may be to a restarted server with another map: always reload it.
   fitPending ||= mapLayer.meta?.image !== h.map?.image;
   mapLayer.setMap(h.map);
+  zones.setServerZones(h.zones);
+});
+conn.addEventListener('zones', (e) => {
+  const n = e.detail.filters?.length ?? 0;
+  log.add('info', n ? `zones: ${n} mask(s) from ${e.detail.source}` : 'zones: none');
+  zones.setServerZones(e.detail);
 });
 
 conn.addEventListener('map', (e) => {
@@ -338,5 +361,5 @@ import('./plots.js').then(({ Plots }) => {
 });
 
 // Handle for tests and the browser console (read-only use).
-window.safenav = { view, model, scene, mapLayer, conn, colors, access, log, get plots() { return plots; } };
+window.safenav = { view, model, scene, mapLayer, zones, conn, colors, access, log, get plots() { return plots; } };
 conn.start();

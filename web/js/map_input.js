@@ -1,7 +1,8 @@
 // Pointer and keyboard input on the map. Goal tool (default): click = goal heading from the robot
 // toward the point, click-and-drag = goal with the dragged heading, shift = mission waypoint
 // instead. Pose tool: same gestures set the initial pose. Pan tool: left-drag pans. In every tool
-// right/middle-drag pans and the wheel zooms about the cursor. Escape cancels a gesture.
+// right/middle-drag pans and the wheel zooms about the cursor. Zone tool: left button is the zone
+// editor's (zones_panel.js). Escape cancels a gesture.
 
 const DRAG_THRESHOLD_PX = 6; // less movement than this is a click, not a heading drag
 
@@ -62,6 +63,8 @@ export class MapInput {
       if (this.#touches.size > 2) return;
     }
     if (this.#gesture) return;
+    // Zone tool: the left button draws zones (zones_panel.js); the others still pan.
+    if (this.tool === 'zone' && e.button === 0) return;
     const pan = e.button === 1 || e.button === 2 || (e.button === 0 && this.tool === 'pan');
     if (!pan && e.button !== 0) return;
     e.preventDefault();
