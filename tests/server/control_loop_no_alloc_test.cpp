@@ -8,12 +8,16 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <new>
+#include <span>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "maps/default_map.hpp"
+#include "maps/zone_mask.hpp"
 #include "server/nav/control_loop.hpp"
 #include "server/runtime/devices.hpp"
 
@@ -37,7 +41,40 @@ struct CycleRecord {
   NavState state{NavState::Idle};
 };
 
+/// A speed zone of `mps` over the whole of `map` (a raw-mode mask, Nav2 type 2).
+std::shared_ptr<const maps::ZoneSet> speed_zone_everywhere(const maps::OccupancyMap& map,
+                                                           double mps) {
+  std::string pgm =
+      "P5\n" + std::to_string(map.width()) + " " + std::to_string(map.height()) + "\n255\n";
+  pgm.append(static_cast<std::size_t>(map.width()) * map.height(),
+             static_cast<char>(std::lround(mps * 100.0)));
+  const std::string yaml =
+      "image: m.pgm\nmode: raw\nresolution: " + std::to_string(map.resolution()) + "\norigin: [" +
+      std::to_string(map.origin().x) + ", " + std::to_string(map.origin().y) +
+      ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(pgm.data()),
+                                            pgm.size());
+  std::vector<maps::ZoneMask> masks;
+  masks.push_back(maps::ZoneMask::parse(
+      yaml, bytes, {maps::ZoneFilterType::SpeedAbsolute, 0.0, 0.01}, "speed.yaml"));
+  return std::make_shared<const maps::ZoneSet>(std::move(masks));
+}
+
+/// Idle -> planning -> driving -> reached with the control thread counting its allocations;
+/// `zones` (may be null) are in use from the start.
+void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones);
+
 TEST(ControlLoopNoAlloc, EveryCycleFromIdleToGoalReachedIsAllocationFree) {
+  expect_allocation_free(nullptr);
+}
+
+// Zones: the speed limit looked up every driving cycle (and its event) allocate nothing either.
+TEST(ControlLoopNoAlloc, WithASpeedZoneEveryCycleIsAllocationFree) {
+  const auto map = maps::OccupancyMap::load(maps::default_map_yaml());
+  expect_allocation_free(speed_zone_everywhere(map, 0.4));
+}
+
+void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones) {
   const auto map = std::make_shared<const maps::OccupancyMap>(
       maps::OccupancyMap::load(maps::default_map_yaml()));
   RuntimeConfig config;  // simulated base and laser
@@ -50,6 +87,7 @@ TEST(ControlLoopNoAlloc, EveryCycleFromIdleToGoalReachedIsAllocationFree) {
   nav_config.laser_mount = devices->laser_mount;
   Navigator navigator(params, nav_config);
   PlannerWorker planner(map, params, 1);
+  if (zones) planner.set_initial_zones(zones);
   ControlLoop loop(navigator, *devices->base, *devices->laser, planner, store, 0.025);
 
   // Written only by the control thread (in the wake hook), read after stop() joined it.
@@ -103,6 +141,9 @@ TEST(ControlLoopNoAlloc, EveryCycleFromIdleToGoalReachedIsAllocationFree) {
         << "cycle " << i << " (state " << to_string(records[i].state) << ") allocated";
   }
   EXPECT_GT(driving, 10);
+  if (zones) {
+    EXPECT_NE(events.find("speed zone: limit 0.40 m/s"), std::string::npos) << events;
+  }
 }
 
 }  // namespace
