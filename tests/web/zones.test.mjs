@@ -127,8 +127,6 @@ test('zones are drawn, edited, sent, shown and downloaded', async () => {
     }
     await afterFrame(page);
     await screenshot(page, 'zones-sent');
-    await docShot(page, '#zones-panel', 'zones-panel');
-    await docShot(page, '#map-stack', 'zones-map');
 
     // Download: one tar with the zones file and both masks.
     const [download] = await Promise.all([page.waitForEvent('download'), page.click('#zone-download')]);
@@ -140,6 +138,18 @@ test('zones are drawn, edited, sent, shown and downloaded', async () => {
     assert.match(listing, /type: 0, base: 0\.0, multiplier: 1\.0, yaml_filename: keepout_mask\.yaml/);
     assert.match(listing, /type: 2, base: 0\.0, multiplier: 0\.01, yaml_filename: speed_mask\.yaml/);
     assert.match(new TextDecoder().decode(files['zones/keepout_mask.yaml']), /mode: scale/);
+
+    if (docShots) {
+      // Zoomed in on the zones for docs/ui.md.
+      await page.evaluate(({ x, y }) => {
+        const v = window.safenav.view;
+        v.centerOn(x, y);
+        v.zoomAt(v.width / 2, v.height / 2, 3);
+      }, { x: robot.x, y: robot.y });
+      await afterFrame(page);
+      await docShot(page, '#zones-panel', 'zones-panel');
+      await docShot(page, '#map-stack', 'zones-map');
+    }
 
     // Clearing: nothing drawn and sent clears the server's zones.
     await page.click('#zone-clear');
