@@ -12,10 +12,6 @@ if(TARGET safenav_mission)
   add_executable(server_navigator_test navigator_test.cpp mission_live_test.cpp)
   target_link_libraries(server_navigator_test PRIVATE safenav_mission GTest::gmock_main)
   gtest_discover_tests(server_navigator_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
-  # Zones (issue #19): speed cap in the Navigator and on the simulated real base, keepout exit.
-  add_executable(server_zones_test zones_test.cpp)
-  target_link_libraries(server_zones_test PRIVATE safenav_mission GTest::gtest_main)
-  gtest_discover_tests(server_zones_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
   # Stall recovery: the state machine alone and the Navigator in a deadlock (fast, unit).
   add_executable(server_recovery_test recovery_test.cpp)
   target_link_libraries(server_recovery_test PRIVATE safenav_nav GTest::gmock_main)
@@ -91,3 +87,10 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/safety.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/devices.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/load.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/localization.cmake OPTIONAL)
+
+# Zones (issue #19): speed cap in the Navigator and on the simulated real base, keepout exit.
+if(TARGET safenav_mission)
+  add_executable(server_zones_test zones_test.cpp)
+  target_link_libraries(server_zones_test PRIVATE safenav_mission GTest::gtest_main)
+  gtest_discover_tests(server_zones_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
+endif()
