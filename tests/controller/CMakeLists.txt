@@ -68,3 +68,8 @@ foreach(t test_derivatives test_controller_params test_obstacles test_unicycle_m
   target_link_libraries(${t} PRIVATE safenav_controller_sim GTest::gmock GTest::gtest_main)
   gtest_discover_tests(${t} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# A speed zone's cap on the forward command (ControlInput::speed_limit, issue #19).
+add_executable(test_speed_limit test_speed_limit.cpp)
+target_link_libraries(test_speed_limit PRIVATE safenav_controller GTest::gtest_main)
+gtest_discover_tests(test_speed_limit PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
