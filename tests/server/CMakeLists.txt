@@ -89,3 +89,10 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/safety.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/devices.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/load.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/localization.cmake OPTIONAL)
+
+# Zones (issue #19): speed cap in the Navigator and on the simulated real base, keepout exit.
+if(TARGET safenav_mission)
+  add_executable(server_zones_test zones_test.cpp)
+  target_link_libraries(server_zones_test PRIVATE safenav_mission GTest::gtest_main)
+  gtest_discover_tests(server_zones_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
+endif()
