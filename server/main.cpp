@@ -17,6 +17,7 @@
 #include "server/logging/run_log.hpp"
 #include "server/recording/foxglove_encode.hpp"
 #include "server/recording/recorder.hpp"
+#include "server/runtime/recording_control.hpp"
 #include "server/runtime/runtime.hpp"
 #include "server/runtime/runtime_config.hpp"
 #include "server/security/access_controller.hpp"
@@ -44,7 +45,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> params;
   std::vector<double> initial_pose;
   std::string log_level = "info";
-  std::string tokens_file, tls_cert, tls_key, log_dir, record_dir, replay_file;
+  std::string tokens_file, tls_cert, tls_key, log_dir, record_dir, recordings_dir, replay_file;
   app.add_option("--config", config_file, "YAML config file (options below override it)")
       ->check(CLI::ExistingFile);
   app.add_option("--map", map, "map YAML (ROS map_server format); default: the bundled map");
@@ -76,12 +77,20 @@ int main(int argc, char** argv) {
   app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
   app.add_option("--log-dir", log_dir,
                  "folder for the run log (JSON lines with the audit trail); default: none");
-  app.add_option("--record", record_dir,
-                 "folder for an MCAP recording of this run (every Foxglove topic plus commands "
-                 "and parameter changes; opens in Foxglove / Lichtblick); default: none");
+  auto* record_opt = app.add_option(
+      "--record", record_dir,
+      "record this run as MCAP into this folder from the start (every Foxglove topic, "
+      "one frame per control cycle, plus commands and parameter changes; opens in "
+      "Foxglove / Lichtblick); record_start / record_stop (API, UI) also write there. "
+      "Default: no recording at start, API recordings go to ./recordings");
+  app.add_option("--recordings", recordings_dir,
+                 "folder where record_start (API, UI) writes MCAP files (default: --record's "
+                 "folder, else ./recordings); requests may name a sub-folder, never leave it")
+      ->excludes(record_opt);
   app.add_option("--replay", replay_file,
-                 "play an MCAP recording back through the Foxglove WebSocket protocol at real "
-                 "time on 127.0.0.1 (no robot, no devices); starts when a client subscribes")
+                 "play an MCAP recording back on 127.0.0.1 (no robot, no devices): through the "
+                 "Foxglove WebSocket protocol (pause, seek, speed: rangedPlayback) and in the "
+                 "web UI with a timeline; starts when a client subscribes")
       ->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
 
@@ -91,6 +100,10 @@ int main(int argc, char** argv) {
       ReplayConfig replay;
       replay.file = replay_file;
       replay.port = port >= 0 ? port : 8080;
+      // The web UI opens the recording with a timeline (docs/ui.md "Replay").
+      replay.web_root = std::filesystem::path(web_root.empty() ? SAFENAV_WEB_ROOT : web_root);
+      if (!replay.web_root.empty())
+        replay.uplot_root = replay.web_root / "node_modules" / "uplot" / "dist";
       ReplayServer server(replay);
       static ReplayServer* g_replay = nullptr;
       g_replay = &server;
@@ -102,7 +115,8 @@ int main(int argc, char** argv) {
       std::signal(SIGPIPE, SIG_IGN);
       std::cout << "safenav: replaying " << replay_file
                 << " (Foxglove WebSocket ws://127.0.0.1:" << server.port() << "/)" << std::endl;
-      std::cout << "safenav: open http://127.0.0.1:" << server.port() << "/" << std::endl;
+      std::cout << "safenav: open http://127.0.0.1:" << server.port() << "/?replay (timeline)"
+                << std::endl;
       server.run();
       g_replay = nullptr;
       return 0;
@@ -120,6 +134,8 @@ int main(int argc, char** argv) {
     if (!laser_model.empty()) rc.laser_model = laser_model;
     if (!web_root.empty()) nc.web_root = web_root;
     if (rate > 0.0) rc.rate_hz = rate;
+    if (!record_dir.empty()) rc.record_dir = record_dir;
+    if (!recordings_dir.empty()) rc.record_dir = recordings_dir;
     if (realtime) rc.realtime.enabled = true;
     if (realtime_priority != 0) {
       rc.realtime.enabled = true;
@@ -166,25 +182,19 @@ int main(int argc, char** argv) {
     server.set_access(&gate);
     server.set_run_log(run_log.get());
     runtime.set_wake([&server] { server.wake(); });
-    std::unique_ptr<safenav::recording::Recorder> recorder;
-    if (!record_dir.empty()) {
-      safenav::recording::RecorderConfig rcfg;
-      rcfg.file = safenav::recording::recording_file_in(record_dir);
-      recorder = std::make_unique<safenav::recording::Recorder>(rcfg);
-      server.set_recorder(recorder.get());
-      // Every command that reaches the Runtime (WebSocket or HTTP, accepted or refused), on the
-      // lws thread: one non-waiting push each.
-      runtime.set_audit_hook([rec = recorder.get()](const SessionInfo& session, const Command& cmd,
-                                                    const Reply& reply) {
-        const std::uint64_t ns = safenav::recording::unix_now_ns();
-        rec->record_message(safenav::recording::Topic::Commands,
-                            safenav::recording::command_message(
-                                session.id, session.role, to_string(cmd.op), reply.ok,
-                                reply.message, safenav::recording::command_fields(cmd), ns),
-                            ns);
-      });
-      std::cout << "safenav: recording to " << recorder->file().string() << std::endl;
-    }
+    // Every command that reaches the Runtime (WebSocket or HTTP, accepted or refused), on the
+    // lws thread: one non-waiting push each into the running recording, if any.
+    runtime.set_audit_hook(
+        [&runtime](const SessionInfo& session, const Command& cmd, const Reply& reply) {
+          safenav::recording::Recorder* rec = runtime.recording().recorder();
+          if (rec == nullptr) return;
+          const std::uint64_t ns = safenav::recording::unix_now_ns();
+          rec->record_message(safenav::recording::Topic::Commands,
+                              safenav::recording::command_message(
+                                  session.id, session.role, to_string(cmd.op), reply.ok,
+                                  reply.message, safenav::recording::command_fields(cmd), ns),
+                              ns);
+        });
     g_server = &server;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -194,22 +204,19 @@ int main(int argc, char** argv) {
     // counted and reported, instead of SIGXFSZ killing the controller.
     std::signal(SIGXFSZ, SIG_IGN);
     runtime.start();
+    if (!record_dir.empty()) {
+      const Reply started = runtime.recording().start("", runtime.map(), runtime.frame_epoch_ns());
+      if (!started.ok) throw std::runtime_error("--record " + record_dir + ": " + started.message);
+      std::cout << "safenav: recording to " << started.result["path"].get<std::string>()
+                << std::endl;
+    }
     std::cout << "safenav: open " << (nc.security.tls ? "https" : "http") << "://" << wc.listen
               << ":" << server.port() << "/" << std::endl;
     server.run();
     g_server = nullptr;
     server.set_access(nullptr);  // the gate dies before the server's sockets do
     server.set_run_log(nullptr);
-    server.set_recorder(nullptr);
-    runtime.stop();
-    if (recorder) {
-      recorder->stop();
-      const auto st = recorder->stats();
-      spdlog::info(
-          "safenav: recorded {} messages in {} chunks ({} bytes) to {}; {} dropped, {} write "
-          "errors",
-          st.messages, st.chunks, st.bytes, recorder->file().string(), st.dropped, st.write_errors);
-    }
+    runtime.stop();  // stops a running recording after the loop (summary and footer)
     spdlog::info("safenav: stopped");
     return 0;
   } catch (const std::exception& e) {

@@ -46,6 +46,8 @@ json requested_value(const Command& cmd) {
       return cmd.values;
     case Op::LoadMap:
       return {{"path", cmd.path}};
+    case Op::RecordStart:
+      return {{"dir", cmd.path}};
     case Op::LeaseHandover:
       return {{"to", cmd.target}};
     case Op::Subscribe:
@@ -113,6 +115,9 @@ security::Operation operation_of(Op op) {
     case Op::LeaseRequest:
       // Asking needs what taking needs: the operator role.
       return Operation::lease_acquire;
+    case Op::RecordStart:
+    case Op::RecordStop:
+      return Operation::record;
     case Op::GetParams:
     case Op::Subscribe:
     case Op::Heartbeat:

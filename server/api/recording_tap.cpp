@@ -1,6 +1,8 @@
-// What the lws thread hands to the MCAP recorder on every wake: the newest telemetry frame,
-// the map when its version changes, events and parameter changes (commands are recorded by the
-// Runtime's audit hook, see main.cpp). Each is one bounded, non-waiting push.
+// What the lws thread hands to the running MCAP recorder on every wake: the map when its
+// version changes, events and parameter changes (commands are recorded by the Runtime's audit
+// hook, see main.cpp). Each is one bounded, non-waiting push. The telemetry frames do not pass
+// here: the control loop hands every cycle's frame to the recorder itself (FrameRing,
+// server/runtime/recording_control.hpp), so none is lost when this thread is busy.
 
 #include <nlohmann/json.hpp>
 
@@ -8,14 +10,21 @@
 #include "server/protocol/protocol.hpp"
 #include "server/recording/foxglove_encode.hpp"
 #include "server/recording/recorder.hpp"
+#include "server/runtime/recording_control.hpp"
 #include "server/runtime/runtime.hpp"
 
 namespace safenav::server {
 
-void record_on_wake(WsServer::Impl& im, const std::vector<std::string>& notices, bool fresh) {
-  if (im.recorder == nullptr) return;
-  recording::Recorder& rec = *im.recorder;
+void record_on_wake(WsServer::Impl& im, const std::vector<std::string>& notices) {
+  RecordingControl& control = im.runtime.recording();
+  if (control.recorder() == nullptr) return;
+  recording::Recorder& rec = *control.recorder();
   const std::uint64_t now = recording::unix_now_ns();
+  if (control.generation() != im.recorded_generation) {
+    // A new recording: RecordingControl::start wrote the map already.
+    im.recorded_generation = control.generation();
+    im.recorded_map_version = im.runtime.map_version();
+  }
   if (im.runtime.map_version() != im.recorded_map_version) {
     if (rec.record_map(im.runtime.map(), now)) im.recorded_map_version = im.runtime.map_version();
   }
@@ -35,7 +44,6 @@ void record_on_wake(WsServer::Impl& im, const std::vector<std::string>& notices,
                          now);
     }
   }
-  if (fresh) rec.record_frame(*im.frame, recording::frame_time_ns(im.epoch_ns, im.frame->t));
 }
 
 }  // namespace safenav::server

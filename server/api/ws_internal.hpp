@@ -18,10 +18,6 @@
 namespace safenav::logging {
 class RunLog;
 }
-namespace safenav::recording {
-class Recorder;
-}
-
 namespace safenav::server {
 
 using SteadyClock = std::chrono::steady_clock;
@@ -116,7 +112,7 @@ struct WsServer::Impl {
 
   // Foxglove protocol and MCAP recording (foxglove_session.cpp, recording_tap.cpp).
   std::shared_ptr<FoxgloveState> foxglove;
-  recording::Recorder* recorder{nullptr};  ///< null = not recording
+  std::uint64_t recorded_generation{0};  ///< RecordingControl::generation() last seen
   std::uint64_t recorded_map_version{~0ull};
   /// Unix time [ns] of frame time 0, fixed at the first frame: the time stamps of every
   /// Foxglove message, live and recorded.
@@ -142,9 +138,9 @@ struct WsServer::Impl {
   void log_run(const std::vector<std::string>& notices, SteadyClock::time_point now);
 };
 
-/// Hands the newest frame, events, parameter changes and map changes to the recorder
+/// Hands events, parameter changes and map changes to the running recorder, if any
 /// (recording_tap.cpp); called from on_wake.
-void record_on_wake(WsServer::Impl& im, const std::vector<std::string>& notices, bool fresh);
+void record_on_wake(WsServer::Impl& im, const std::vector<std::string>& notices);
 
 /// The WebSocket protocol callback (ws_session.cpp).
 int ws_callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, std::size_t len);

@@ -173,8 +173,6 @@ void WsServer::set_access(AccessGate* gate) { impl_->access = gate; }
 
 void WsServer::set_run_log(logging::RunLog* log) { impl_->run_log = log; }
 
-void WsServer::set_recorder(recording::Recorder* recorder) { impl_->recorder = recorder; }
-
 void WsServer::Impl::log_run(const std::vector<std::string>& notices, SteadyClock::time_point now) {
   for (const auto& n : notices) {
     auto event = nlohmann::json::parse(n, nullptr, false);
@@ -266,9 +264,12 @@ void WsServer::Impl::on_wake() {
   const auto now = SteadyClock::now();
   if (run_log != nullptr) log_run(notices, now);
   if (fresh && epoch_ns == 0) {
-    epoch_ns = recording::unix_now_ns() - recording::frame_time_ns(0, frame->t);
+    // The Runtime's (the recorder's too), so live and recorded stamps agree.
+    epoch_ns = runtime.frame_epoch_ns() != 0
+                   ? runtime.frame_epoch_ns()
+                   : recording::unix_now_ns() - recording::frame_time_ns(0, frame->t);
   }
-  record_on_wake(*this, notices, fresh);
+  record_on_wake(*this, notices);
   foxglove_on_wake(*this, notices, fresh);
   if (!fresh) return;
   const double runtime_period_s = frame->loop_period_ms * 1e-3;
@@ -307,12 +308,15 @@ void WsServer::Impl::on_wake() {
   const nlohmann::json control =
       access != nullptr ? access->control_json() : nlohmann::json(nullptr);
   message["control"] = control;
+  const nlohmann::json recording = runtime.recording_status();
+  message["recording"] = recording;
   state_no_scan = message.dump();
   frame_scan_seq = frame->scan_seq;
   if (frame_scan_seq != 0) {
     message = state_message(*frame, true);
     message["devices"] = devices;
     message["control"] = control;
+    message["recording"] = recording;
     state_with_scan = message.dump();
   } else {
     state_with_scan = state_no_scan;

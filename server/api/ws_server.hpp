@@ -14,9 +14,6 @@
 namespace safenav::logging {
 class RunLog;
 }
-namespace safenav::recording {
-class Recorder;
-}
 
 namespace safenav::server {
 
@@ -66,10 +63,6 @@ class WsServer {
   /// Before run(): events and the state (at kRunLogStateHz) go to this run log, next to the
   /// audit records. It must outlive run(); null = no run log.
   void set_run_log(logging::RunLog* log);
-
-  /// Before run(): every frame, event, command outcome and parameter change is also handed to
-  /// this MCAP recorder (never waiting for it). It must outlive run(); null = no recording.
-  void set_recorder(recording::Recorder* recorder);
 
   struct Impl;
 

@@ -160,6 +160,7 @@ void ControlLoop::cycle(double t) {
   frame_->overruns = overruns_.load();
   frame_->last_cycle_ms = last_cycle_ms_.load();
   telemetry_.try_publish(*frame_);
+  if (frame_ring_ != nullptr && frame_ring_->enabled()) (void)frame_ring_->try_push(*frame_);
   if (wake_) wake_();
 }
 

@@ -13,6 +13,7 @@
 
 #include "hardware/mobile_base.hpp"
 #include "hardware/range_scanner.hpp"
+#include "server/nav/frame_ring.hpp"
 #include "server/nav/mailbox.hpp"
 #include "server/nav/nav_types.hpp"
 #include "server/nav/navigator.hpp"
@@ -56,6 +57,10 @@ class ControlLoop {
   bool take_event(NavEvent* out) { return events_.pop(out); }
   /// Set before start(): called once per cycle after publishing (must not block).
   void set_wake(std::function<void()> wake) { wake_ = std::move(wake); }
+  /// Set before start(): while the ring is enabled, every cycle's frame is also copied into it
+  /// (the recorder's feed: one frame per cycle, try_push, a full ring drops). Must outlive the
+  /// loop; null = none.
+  void set_frame_ring(FrameRing* ring) { frame_ring_ = ring; }
   /// Set before start(): the control thread applies it to itself first thing (realtime.hpp).
   void set_realtime(const RealtimeConfig& config) { realtime_ = config; }
   /// Any thread: what the OS granted the control thread; "" until the thread has started.
@@ -83,6 +88,7 @@ class ControlLoop {
   BoundedQueue<NavEvent, 64> events_;
   LatestSlot<TelemetryFrame> telemetry_;
   std::function<void()> wake_;
+  FrameRing* frame_ring_{nullptr};
   RealtimeConfig realtime_;
   RealtimeOutcome realtime_outcome_;  // written once by the control thread, then published
   std::atomic<bool> realtime_applied_{false};

@@ -40,6 +40,8 @@ constexpr OpName kOps[] = {
     {protocol::op::kLeaseAccept, Op::LeaseAccept},
     {protocol::op::kLeaseDecline, Op::LeaseDecline},
     {protocol::op::kLeaseRequest, Op::LeaseRequest},
+    {protocol::op::kRecordStart, Op::RecordStart},
+    {protocol::op::kRecordStop, Op::RecordStop},
 };
 
 CommandError error(ErrorCode code, std::string message, const json& id = nullptr,
@@ -347,6 +349,16 @@ ParseResult parse_command_json(const json& message) {
       if (cmd.target.size() > protocol::kMaxSessionIdLength) return invalid("to is too long");
       break;
     }
+    case Op::RecordStart: {
+      if (!check_keys({"dir"})) return invalid("unknown field '" + shorten(bad) + "'");
+      if (const auto it = message.find("dir"); it != message.end()) {
+        if (!it->is_string()) return invalid("dir must be a string (a folder name)");
+        cmd.path = it->get<std::string>();
+        if (cmd.path.size() > protocol::kMaxPathLength) return invalid("dir is too long");
+      }
+      break;
+    }
+    case Op::RecordStop:
     case Op::Heartbeat:
     case Op::LeaseAcquire:
     case Op::LeaseRelease:

@@ -36,6 +36,8 @@ enum class Op {
   LeaseAccept,    ///< accept an offer
   LeaseDecline,   ///< decline an offer (or, by the holder, a request; by the requester: withdraw)
   LeaseRequest,   ///< ask the holder for control (the holder answers with a handover)
+  RecordStart,    ///< start an MCAP recording (`path` = the optional "dir")
+  RecordStop,     ///< stop it
 };
 
 /// True for the ops the network front end handles with the access controller itself (they
@@ -52,7 +54,7 @@ struct Command {
   std::vector<Pose2> goals;  ///< mission, 1..kMaxMissionGoals
   std::string reason;        ///< estop, at most kMaxReasonLength characters
   nlohmann::json values;     ///< set_params: an object (checked against the table later)
-  std::string path;          ///< load_map
+  std::string path;          ///< load_map; record_start: "dir" ("" = the recording folder)
   std::string token;         ///< auth (never logged)
   std::string target;        ///< lease_handover: the receiving session id
   double rate_hz{protocol::kDefaultRateHz};  ///< subscribe, kMinRateHz..kMaxRateHz

@@ -53,6 +53,8 @@ inline constexpr std::string_view kLeaseHandover = "lease_handover";
 inline constexpr std::string_view kLeaseAccept = "lease_accept";
 inline constexpr std::string_view kLeaseDecline = "lease_decline";
 inline constexpr std::string_view kLeaseRequest = "lease_request";
+inline constexpr std::string_view kRecordStart = "record_start";
+inline constexpr std::string_view kRecordStop = "record_stop";
 }  // namespace op
 
 namespace type {

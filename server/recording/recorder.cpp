@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "maps/clearance_map.hpp"
 #include "server/recording/foxglove_encode.hpp"
 
 namespace safenav::recording {
@@ -38,6 +39,7 @@ Recorder::Recorder(RecorderConfig config) : config_(std::move(config)) {
     channel_[static_cast<std::size_t>(t.topic)] = writer_.add_channel(it->second, t.name, "json");
   }
   writer_.close_chunk();  // schemas and channels reach the file before the first message
+  if (config_.frame_source) source_frame_ = std::make_unique<server::TelemetryFrame>();
   thread_ = std::jthread([this](std::stop_token st) { run(st); });
 }
 
@@ -92,21 +94,36 @@ void Recorder::write_json(Topic topic, const nlohmann::json& message, std::uint6
   writer_.write_message(channel_[i], sequence_[i]++, stamp_ns, stamp_ns, data);
 }
 
+void Recorder::write_frame(const server::TelemetryFrame& f, std::uint64_t ns) {
+  if (f.scan_seq != 0 && f.scan_seq != last_scan_seq_) {
+    write_json(Topic::Scan, scan_message(f, ns), ns);
+    last_scan_seq_ = f.scan_seq;
+  }
+  write_json(Topic::Tf, tf_message(f, ns), ns);
+  write_json(Topic::RobotPose, robot_pose_message(f, ns), ns);
+  if (f.has_goal) write_json(Topic::Goal, goal_message(f, ns), ns);
+  write_json(Topic::Scene, scene_message(f, ns), ns);
+  write_json(Topic::Controller, controller_message(f, ns), ns);
+  ++frames_written_;
+}
+
+void Recorder::drain_frame_source() {
+  if (!source_frame_) return;
+  while (config_.frame_source(source_frame_.get())) {
+    const server::TelemetryFrame& f = *source_frame_;
+    if (config_.frame_epoch_ns == 0) config_.frame_epoch_ns = unix_now_ns() - frame_time_ns(0, f.t);
+    write_frame(f, frame_time_ns(config_.frame_epoch_ns, f.t));
+  }
+}
+
 void Recorder::write(const Item& item) {
   if (item.frame) {
-    const server::TelemetryFrame& f = *item.frame;
-    const std::uint64_t ns = item.stamp_ns;
-    if (f.scan_seq != 0 && f.scan_seq != last_scan_seq_) {
-      write_json(Topic::Scan, scan_message(f, ns), ns);
-      last_scan_seq_ = f.scan_seq;
-    }
-    write_json(Topic::Tf, tf_message(f, ns), ns);
-    write_json(Topic::RobotPose, robot_pose_message(f, ns), ns);
-    if (f.has_goal) write_json(Topic::Goal, goal_message(f, ns), ns);
-    write_json(Topic::Scene, scene_message(f, ns), ns);
-    write_json(Topic::Controller, controller_message(f, ns), ns);
+    write_frame(*item.frame, item.stamp_ns);
   } else if (item.map) {
     write_json(Topic::Map, grid_message(*item.map, item.stamp_ns), item.stamp_ns);
+    // The clearance field depends on the map only: computed here, on the writer's thread.
+    write_json(Topic::Clearance,
+               clearance_grid_message(maps::ClearanceMap(*item.map), item.stamp_ns), item.stamp_ns);
   } else {
     write_json(item.topic, item.message, item.stamp_ns);
   }
@@ -116,17 +133,23 @@ void Recorder::run(std::stop_token stop) {
   using Clock = std::chrono::steady_clock;
   auto last_close = Clock::now();
   std::deque<Item> batch;
+  // A frame source is polled: at 40 Hz a 20 ms poll keeps its ring nearly empty.
+  const auto poll = config_.frame_source
+                        ? std::min<std::chrono::milliseconds>(config_.chunk_period / 5,
+                                                              std::chrono::milliseconds(20))
+                        : config_.chunk_period / 5;
   for (;;) {
     bool stopping = false;
     {
       std::unique_lock lock(mutex_);
-      wake_.wait_for(lock, stop, config_.chunk_period / 5, [&] { return !queue_.empty(); });
+      wake_.wait_for(lock, stop, poll, [&] { return !queue_.empty(); });
       batch.swap(queue_);
       stopping = stop.stop_requested();
     }
     room_.notify_all();
     for (const Item& item : batch) write(item);
     batch.clear();
+    drain_frame_source();
     const auto now = Clock::now();
     if (now - last_close >= config_.chunk_period) {
       writer_.close_chunk();
@@ -135,6 +158,7 @@ void Recorder::run(std::stop_token stop) {
     {
       std::lock_guard lock(mutex_);
       stats_.messages = writer_.stats().messages;
+      stats_.frames = frames_written_;
       stats_.chunks = writer_.stats().chunks;
       stats_.bytes = writer_.stats().bytes;
       stats_.write_errors = writer_.stats().write_errors;
@@ -143,6 +167,8 @@ void Recorder::run(std::stop_token stop) {
   }
   writer_.close();
   std::lock_guard lock(mutex_);
+  stats_.messages = writer_.stats().messages;
+  stats_.frames = frames_written_;
   stats_.chunks = writer_.stats().chunks;
   stats_.bytes = writer_.stats().bytes;
   stats_.write_errors = writer_.stats().write_errors;

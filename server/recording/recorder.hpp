@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -40,10 +41,17 @@ struct RecorderConfig {
   /// true (live): a full queue drops the item. false (offline missions, which run faster than
   /// real time and have no loop to protect): the producer waits for room, so nothing is lost.
   bool drop_when_full{true};
+  /// Optional: polled by the writer thread (at least every 20 ms) for every control cycle's
+  /// frame, e.g. a FrameRing's pop. Frames from here need no record_frame() call: the control
+  /// loop hands them over itself, one per cycle, without the network thread in between.
+  std::function<bool(server::TelemetryFrame*)> frame_source;
+  /// Unix time [ns] of frame time 0 for frame_source frames; 0 = fixed at the first frame.
+  std::uint64_t frame_epoch_ns{0};
 };
 
 struct RecorderStats {
   std::uint64_t accepted{0};  ///< items queued
+  std::uint64_t frames{0};    ///< telemetry frames written (each: /tf, /robot_pose, ...)
   std::uint64_t dropped{0};   ///< items refused: the queue was full
   std::uint64_t messages{0};  ///< MCAP messages written
   std::uint64_t chunks{0};
@@ -65,7 +73,7 @@ class Recorder {
   // Any thread (one producer at a time per call site is enough; pushes are serialised).
   /// A control-loop frame: /scan (new scans only), /tf, /robot_pose, /goal, /scene, /controller.
   bool record_frame(const server::TelemetryFrame& frame, std::uint64_t stamp_ns);
-  /// The map (at start and whenever it changes).
+  /// The map (at start and whenever it changes): /map and its clearance field /clearance.
   bool record_map(std::shared_ptr<const maps::OccupancyMap> map, std::uint64_t stamp_ns);
   /// An already encoded message of a JSON topic (/events, /commands, /params).
   bool record_message(Topic topic, nlohmann::json message, std::uint64_t stamp_ns);
@@ -87,6 +95,8 @@ class Recorder {
   bool push(Item item);
   void run(std::stop_token stop);
   void write(const Item& item);
+  void write_frame(const server::TelemetryFrame& f, std::uint64_t ns);
+  void drain_frame_source();
   void write_json(Topic topic, const nlohmann::json& message, std::uint64_t stamp_ns);
 
   RecorderConfig config_;
@@ -94,6 +104,8 @@ class Recorder {
   std::array<std::uint16_t, kTopicCount> channel_{};
   std::array<std::uint32_t, kTopicCount> sequence_{};
   std::uint64_t last_scan_seq_{0};
+  std::uint64_t frames_written_{0};
+  std::unique_ptr<server::TelemetryFrame> source_frame_;  ///< frame_source's scratch frame
 
   mutable std::mutex mutex_;
   std::condition_variable_any wake_;

@@ -5,8 +5,9 @@ add_library(safenav_runtime STATIC
   devices.cpp
   runtime.cpp
   localization_worker.cpp
+  recording_control.cpp
 )
 target_link_libraries(safenav_runtime
-  PUBLIC safenav_nav safenav_localization safenav_hardware safenav_security safenav_logging
+  PUBLIC safenav_nav safenav_recording safenav_localization safenav_hardware safenav_security safenav_logging
          nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE yaml-cpp)

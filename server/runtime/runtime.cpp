@@ -13,7 +13,9 @@
 #include "server/nav/planner_worker.hpp"
 #include "server/params/param_store.hpp"
 #include "server/protocol/protocol.hpp"
+#include "server/recording/foxglove_encode.hpp"
 #include "server/runtime/devices.hpp"
+#include "server/runtime/recording_control.hpp"
 
 namespace safenav::server {
 
@@ -64,6 +66,10 @@ struct Runtime::Impl {
   std::unique_ptr<Navigator> navigator;
   std::unique_ptr<PlannerWorker> planner;
   std::unique_ptr<ControlLoop> loop;
+  // Every cycle's frame for the recorder; declared before `recording`, which consumes it.
+  std::unique_ptr<FrameRing> frame_ring{std::make_unique<FrameRing>()};
+  std::unique_ptr<RecordingControl> recording;
+  std::uint64_t epoch_ns{0};
   double start_time{steady_now()};
   std::function<void()> wake;
   AuditHook audit;
@@ -158,6 +164,8 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
   im.loop = std::make_unique<ControlLoop>(*im.navigator, *im.devices->base, *im.devices->laser,
                                           *im.planner, *im.store, 1.0 / im.config.rate_hz);
   im.loop->set_realtime(im.config.realtime);
+  im.loop->set_frame_ring(im.frame_ring.get());
+  im.recording = std::make_unique<RecordingControl>(im.config.record_dir, *im.frame_ring);
   spdlog::info("map {} ({}x{} cells at {} m), robot at ({:.2f}, {:.2f}, {:.2f})",
                im.config.map_yaml.string(), im.initial_map->width(), im.initial_map->height(),
                im.initial_map->resolution(), start.x, start.y, start.yaw);
@@ -176,6 +184,8 @@ void Runtime::start() {
   im.planner->set_wake(wake);
   im.planner->start();
   im.loop->start();
+  // Frame t counts from the loop's start, which was a few microseconds ago.
+  im.epoch_ns = recording::unix_now_ns();
 }
 
 void Runtime::stop() {
@@ -183,9 +193,14 @@ void Runtime::stop() {
   if (!im.started) return;
   im.started = false;
   im.loop->stop();
+  (void)im.recording->stop();  // after the loop: the last cycles are in the file
   im.planner->stop();
   im.devices->base->stop();
 }
+
+RecordingControl& Runtime::recording() { return *impl_->recording; }
+json Runtime::recording_status() const { return impl_->recording->status(); }
+std::uint64_t Runtime::frame_epoch_ns() const { return impl_->epoch_ns; }
 
 void Runtime::set_wake(std::function<void()> wake) { impl_->wake = std::move(wake); }
 void Runtime::set_audit_hook(AuditHook hook) { impl_->audit = std::move(hook); }
@@ -325,6 +340,10 @@ Reply Runtime::Impl::execute(const Command& cmd) {
       planner->request_load_map(path);
       return Reply::accepted({{"loading", cmd.path}});
     }
+    case Op::RecordStart:
+      return recording->start(cmd.path, planner->map(), epoch_ns);
+    case Op::RecordStop:
+      return recording->stop();
     case Op::Subscribe:
     case Op::Heartbeat:
       return Reply::accepted();

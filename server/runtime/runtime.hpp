@@ -22,6 +22,8 @@ class OccupancyMap;
 
 namespace safenav::server {
 
+class RecordingControl;
+
 /// The answer to one command: an ack (result) or an error.
 struct Reply {
   bool ok{false};
@@ -86,6 +88,13 @@ class Runtime {
   std::uint64_t map_version() const;
   /// PNG of the current map (grey: free 254, occupied 0, unknown 205).
   std::shared_ptr<const std::vector<std::uint8_t>> map_png() const;
+
+  /// lws thread: the live MCAP recording (record_start / record_stop, --record).
+  RecordingControl& recording();
+  /// "recording" object of the state message: active, file, bytes, messages, dropped.
+  nlohmann::json recording_status() const;
+  /// Unix time [ns] of frame time 0 (set by start(); 0 before): stamps of Foxglove messages.
+  std::uint64_t frame_epoch_ns() const;
 
   /// Any thread: wakes the network thread (set once, before start()).
   void set_wake(std::function<void()> wake);

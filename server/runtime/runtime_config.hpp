@@ -49,6 +49,8 @@ struct RuntimeConfig {
   unsigned seed{1};                                    ///< roadmap and simulator noise seed
   ServerParams params;
   std::filesystem::path maps_root;  ///< load_map paths resolve against this (and must stay in it)
+  /// record_start writes MCAP files here (or in a sub-folder of it): --record DIR.
+  std::filesystem::path record_dir{"recordings"};
 };
 
 /// Network options (kept apart: the Runtime does not listen).

@@ -41,6 +41,8 @@ const std::vector<AccessRule>& table() {
       {lease_handover, "lease_handover", false, {kOperator}, LeaseRule::holder, false},
       {lease_accept, "lease_accept", false, {kOperator}, LeaseRule::none, false},
       {lease_decline, "lease_decline", false, {kOperator, kViewer, kTuner}, LeaseRule::none, false},
+      // Recording writes files on the robot's disk but never moves it: an operator, no lease.
+      {record, "record", false, {kOperator}, LeaseRule::none, false},
   };
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (static_cast<std::size_t>(rows[i].op) != i) {
@@ -70,6 +72,7 @@ bool permits(const Principal& principal, Operation op) {
 std::optional<Operation> operation_from_name(std::string_view name) {
   // Read-only API ops all fall under "watch".
   if (name == "subscribe" || name == "get_params") return Operation::watch;
+  if (name == "record_start" || name == "record_stop") return Operation::record;
   for (const AccessRule& rule : table()) {
     if (rule.name == name) return rule.op;
   }

@@ -38,6 +38,7 @@ enum class Operation : std::uint8_t {
   lease_handover,    ///< offer the control lease to another session
   lease_accept,      ///< accept an offered control lease
   lease_decline,     ///< decline an offered control lease
+  record,            ///< start or stop the MCAP recording of the run
 };
 
 /// What the control lease must look like for an operation to go ahead.

@@ -24,6 +24,10 @@ if(TARGET safenav_mission)
   add_executable(server_control_loop_no_alloc_test control_loop_no_alloc_test.cpp)
   target_link_libraries(server_control_loop_no_alloc_test PRIVATE safenav_runtime GTest::gtest_main)
   gtest_discover_tests(server_control_loop_no_alloc_test PROPERTIES LABELS "server;integration" DISCOVERY_TIMEOUT 60)
+  # Issue #18: a live recording has one frame per control cycle (FrameRing -> Recorder).
+  add_executable(server_recording_frames_test recording_frames_test.cpp)
+  target_link_libraries(server_recording_frames_test PRIVATE safenav_runtime GTest::gtest_main)
+  gtest_discover_tests(server_recording_frames_test PROPERTIES LABELS "server;recording;integration" DISCOVERY_TIMEOUT 60)
 endif()
 
 if(TARGET safenav-mission)

@@ -2,6 +2,7 @@
 // real ControlLoop runs on its thread with the simulated devices, the planner worker and a goal;
 // operator new counts per thread, and the loop's wake-up hook (called once per cycle, on the
 // control thread) records how many allocations that thread made since the previous cycle.
+// The recorder's feed (FrameRing) is on, as in a recorded run.
 
 #include <gtest/gtest.h>
 
@@ -51,6 +52,20 @@ TEST(ControlLoopNoAlloc, EveryCycleFromIdleToGoalReachedIsAllocationFree) {
   Navigator navigator(params, nav_config);
   PlannerWorker planner(map, params, 1);
   ControlLoop loop(navigator, *devices->base, *devices->laser, planner, store, 0.025);
+  // Recording on (issue #18): every cycle also copies its frame into the recorder's ring,
+  // drained here by a stand-in consumer thread (the Recorder's, in the server).
+  FrameRing ring(64);
+  loop.set_frame_ring(&ring);
+  ring.enable();
+  std::atomic<bool> consuming{true};
+  std::thread consumer([&] {
+    auto frame = std::make_unique<TelemetryFrame>();
+    while (consuming.load()) {
+      while (ring.pop(frame.get())) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  });
 
   // Written only by the control thread (in the wake hook), read after stop() joined it.
   static std::array<CycleRecord, 4096> records;
@@ -84,6 +99,8 @@ TEST(ControlLoopNoAlloc, EveryCycleFromIdleToGoalReachedIsAllocationFree) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // a few cycles after arriving
   loop.stop();
   planner.stop();
+  consuming.store(false);
+  consumer.join();
 
   std::string events;
   for (NavEvent e; loop.take_event(&e);) events += std::string(e.message.c_str()) + "; ";
@@ -103,6 +120,9 @@ TEST(ControlLoopNoAlloc, EveryCycleFromIdleToGoalReachedIsAllocationFree) {
         << "cycle " << i << " (state " << to_string(records[i].state) << ") allocated";
   }
   EXPECT_GT(driving, 10);
+  // Every cycle offered its frame to the ring (taken or, if the consumer lagged, dropped).
+  EXPECT_EQ(ring.pushed() + ring.dropped(), loop.stats().cycles);
+  EXPECT_GT(ring.pushed(), 20u);
 }
 
 }  // namespace

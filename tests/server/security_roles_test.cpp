@@ -20,10 +20,11 @@ const std::vector<Operation> kAllOps = {
     cancel,        pause,         resume,         set_initial_pose,
     estop,         release,       set_params,     load_map,
     lease_acquire, lease_release, lease_handover, lease_accept,
-    lease_decline};
+    lease_decline, record};
 
 // The policy from the issue: viewer watches; operator drives (goals, missions, cancel, pause,
-// resume, initial pose, the lease, releasing the e-stop); tuner changes parameters and maps;
+// resume, initial pose, the lease, releasing the e-stop, and (issue #18) starting and stopping
+// the recording); tuner changes parameters and maps;
 // anyone may authenticate and engage the e-stop; any role may watch and decline an offer.
 std::set<Operation> expected_for(Role role) {
   switch (role) {
@@ -34,7 +35,8 @@ std::set<Operation> expected_for(Role role) {
               goal,           mission,       cancel,
               pause,          resume,        set_initial_pose,
               release,        lease_acquire, lease_release,
-              lease_handover, lease_accept,  lease_decline};
+              lease_handover, lease_accept,  lease_decline,
+              record};
     case Role::tuner:
       return {auth, watch, estop, set_params, load_map, lease_decline};
   }
@@ -93,7 +95,9 @@ TEST(OperationNames, EveryApiOpOfProtocolV1IsKnown) {
                                                 {"auth", auth},
                                                 {"lease_acquire", lease_acquire},
                                                 {"lease_release", lease_release},
-                                                {"lease_handover", lease_handover}};
+                                                {"lease_handover", lease_handover},
+                                                {"record_start", record},
+                                                {"record_stop", record}};
   for (const auto& [name, op] : api) {
     EXPECT_EQ(operation_from_name(name), op) << name;
   }
