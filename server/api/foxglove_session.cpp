@@ -23,6 +23,7 @@
 #include <optional>
 #include <set>
 
+#include "maps/clearance_map.hpp"
 #include "server/api/access_gate.hpp"
 #include "server/api/ws_internal.hpp"
 #include "server/protocol/protocol.hpp"
@@ -106,6 +107,8 @@ struct FoxgloveState {
   std::array<std::pair<std::uint64_t, std::string>, recording::kTopicCount> cache{};
   std::string map_payload;  ///< newest /map message (latched)
   std::uint64_t map_version{~0ull};
+  std::string clearance_payload;  ///< newest /clearance message (latched, made on first use)
+  std::uint64_t clearance_version{~0ull};
   ~FoxgloveState() {
     for (FoxgloveSession* s : sessions) delete s;
   }
@@ -125,8 +128,9 @@ namespace {
 
 void queue(WsServer::Impl& im, FoxgloveSession* s, bool binary, std::string bytes) {
   if (s->closing) return;
-  // The map can be larger than the reply cap; it is allowed on top of it once.
-  const std::size_t cap = im.config.max_outbox_bytes + im.foxglove->map_payload.size() + 64;
+  // The map and its clearance grid can be larger than the reply cap; allowed on top of it once.
+  const std::size_t cap = im.config.max_outbox_bytes + im.foxglove->map_payload.size() +
+                          im.foxglove->clearance_payload.size() + 64;
   if (s->outbox_bytes + bytes.size() > cap) {
     spdlog::warn("foxglove session {} ({}): outbox over {} bytes, closing the slow client",
                  s->info.id, s->info.peer, cap);
@@ -162,11 +166,35 @@ void refresh_map(WsServer::Impl& im) {
   fs.map_version = v;
 }
 
-void send_map(WsServer::Impl& im, FoxgloveSession* s) {
+// The clearance field is computed (a distance transform of the map, milliseconds) only when a
+// client has asked for /clearance, once per map version.
+void refresh_clearance(WsServer::Impl& im) {
+  FoxgloveState& fs = *im.foxglove;
+  const auto v = im.runtime.map_version();
+  if (v == fs.clearance_version && !fs.clearance_payload.empty()) return;
+  const auto map = im.runtime.map();
+  if (!map) return;
+  fs.clearance_payload =
+      dump(recording::clearance_grid_message(maps::ClearanceMap(*map), recording::unix_now_ns()));
+  fs.clearance_version = v;
+}
+
+/// The latched payload of a latched topic (/map, /clearance), brought up to date.
+const std::string& latched_payload(WsServer::Impl& im, Topic t) {
+  if (t == Topic::Clearance) {
+    refresh_clearance(im);
+    return im.foxglove->clearance_payload;
+  }
   refresh_map(im);
+  return im.foxglove->map_payload;
+}
+
+bool is_latched(Topic t) { return t == Topic::Map || t == Topic::Clearance; }
+
+void send_map(WsServer::Impl& im, FoxgloveSession* s) {
   for (const auto& [sub, topic] : s->subscriptions) {
-    if (topic == Topic::Map) {
-      queue(im, s, true, message_data(sub, recording::unix_now_ns(), im.foxglove->map_payload));
+    if (is_latched(topic)) {
+      queue(im, s, true, message_data(sub, recording::unix_now_ns(), latched_payload(im, topic)));
     }
   }
 }
@@ -218,17 +246,17 @@ void on_subscribe(WsServer::Impl& im, FoxgloveSession* s, const json& msg) {
     }
     const Topic t = all[ch - 1].topic;
     s->subscriptions[id] = t;
-    map_wanted = map_wanted || t == Topic::Map;
+    map_wanted = map_wanted || is_latched(t);
   }
   if (map_wanted) {
-    // Latched: the map is sent at once (and again when it changes), not with every frame.
-    refresh_map(im);
+    // Latched: the map and the clearance field are sent at once (and again when the map
+    // changes), not with every frame.
     for (const auto& sub : subs) {
       if (!sub.is_object() || !sub.contains("id") || !sub["id"].is_number_unsigned()) continue;
       const auto it = s->subscriptions.find(sub["id"].get<std::uint32_t>());
-      if (it != s->subscriptions.end() && it->second == Topic::Map) {
+      if (it != s->subscriptions.end() && is_latched(it->second)) {
         queue(im, s, true,
-              message_data(it->first, recording::unix_now_ns(), im.foxglove->map_payload));
+              message_data(it->first, recording::unix_now_ns(), latched_payload(im, it->second)));
       }
     }
   }

@@ -582,6 +582,18 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     f.obstacles[static_cast<std::size_t>(i)] = {m.x, m.y, o.radius, c * o.vx - s * o.vy,
                                                 s * o.vx + c * o.vy};
   }
+  // Confirmed people, from the tracker's odom frame into the map frame (Foxglove's scene).
+  f.track_count = 0;
+  if (base_ok && cp.track_obstacles != 0) {
+    const Pose2 map_from_odom = compose(pose_, inverse(base.odom_pose));
+    const double tc = std::cos(map_from_odom.yaw), ts = std::sin(map_from_odom.yaw);
+    for (const controller::Track& t : impl_->tracker.tracks()) {
+      if (!t.confirmed || f.track_count >= kMaxTelemetryTracks) continue;
+      const Pose2 m = compose(map_from_odom, Pose2{t.x, t.y, 0.0});
+      f.tracks[static_cast<std::size_t>(f.track_count++)] = {t.id, m.x, m.y, tc * t.vx - ts * t.vy,
+                                                             ts * t.vx + tc * t.vy};
+    }
+  }
   if (scan != nullptr && scan->sequence + 1 != last_scan_seq_) {
     last_scan_seq_ = scan->sequence + 1;
     f.scan_seq = last_scan_seq_;

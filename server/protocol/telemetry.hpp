@@ -15,6 +15,7 @@ inline constexpr int kMaxTelemetryObstacles = 32;
 inline constexpr int kMaxTelemetryBeams = 1441;
 inline constexpr int kMaxTelemetryRoute = 256;
 inline constexpr int kMaxTextLength = 160;
+inline constexpr int kMaxTelemetryTracks = 16;
 
 enum class NavState : std::uint8_t { Idle, Planning, Driving, Paused, Reached, Failed, EStop };
 const char* to_string(NavState state);
@@ -35,6 +36,15 @@ struct ObstacleRow {
   double vy{0.0};      ///< [m/s]
 };
 
+/// A confirmed person track of the obstacle tracker (Foxglove and recordings; not in v1 state).
+struct PersonTrack {
+  std::uint32_t id{0};  ///< the tracker's id, stable while the track lives
+  double x{0.0};        ///< [m] map frame
+  double y{0.0};        ///< [m]
+  double vx{0.0};       ///< [m/s] filtered velocity, map axes
+  double vy{0.0};       ///< [m/s]
+};
+
 struct TelemetryFrame {
   std::uint64_t seq{0};
   double t{0.0};  ///< [s] since server start
@@ -53,6 +63,8 @@ struct TelemetryFrame {
   double robot_radius{0.0};   ///< [m]
   int obstacle_count{0};
   std::array<ObstacleRow, kMaxTelemetryObstacles> obstacles{};
+  int track_count{0};  ///< confirmed tracks (the first kMaxTelemetryTracks)
+  std::array<PersonTrack, kMaxTelemetryTracks> tracks{};
   std::uint64_t scan_seq{0};  ///< 0 = no scan yet
   double scan_angle_min{0.0};
   double scan_angle_increment{0.0};

@@ -2,11 +2,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
+#include "maps/clearance_map.hpp"
 #include "maps/occupancy_map.hpp"
 
 namespace safenav::recording {
 namespace {
+
+// A person entity outlives its last update by this much, then disappears (track ended) [ns].
+constexpr int kPersonLifetimeNs = 500'000'000;
 
 using nlohmann::json;
 using server::TelemetryFrame;
@@ -124,6 +129,31 @@ json grid_message(const maps::OccupancyMap& map, std::uint64_t ns) {
           {"data", base64(cells.data(), cells.size())}};
 }
 
+json clearance_grid_message(const maps::ClearanceMap& clearance, std::uint64_t ns) {
+  const maps::GridFrame& g = clearance.frame();
+  std::string cells(static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height) * 4,
+                    '\0');
+  for (int row = 0; row < g.height; ++row) {
+    for (int col = 0; col < g.width; ++col) {
+      const float v = static_cast<float>(clearance.clearance_at(col, row));
+      const std::size_t at = (static_cast<std::size_t>(row) * g.width + col) * 4;
+      std::uint32_t bits = 0;
+      std::memcpy(&bits, &v, 4);
+      for (int k = 0; k < 4; ++k) cells[at + k] = static_cast<char>((bits >> (8 * k)) & 0xFF);
+    }
+  }
+  return {
+      {"timestamp", stamp(ns)},
+      {"frame_id", "map"},
+      {"pose", pose(g.origin.x, g.origin.y, g.origin.yaw)},
+      {"column_count", g.width},
+      {"cell_size", {{"x", g.resolution}, {"y", g.resolution}}},
+      {"row_stride", g.width * 4},
+      {"cell_stride", 4},
+      {"fields", json::array({{{"name", "clearance"}, {"offset", 0}, {"type", 7}}})},  // FLOAT32
+      {"data", base64(cells.data(), cells.size())}};
+}
+
 json scan_message(const TelemetryFrame& f, std::uint64_t ns) {
   json ranges = json::array();
   for (int i = 0; i < f.beam_count; ++i) {
@@ -211,8 +241,32 @@ json scene_message(const TelemetryFrame& f, std::uint64_t ns) {
   json robot = entity("robot", "base_link", ns);
   robot["lines"].push_back(ring(0, 0, f.robot_radius, color(0.1, 0.8, 0.2, 1.0), 0.02));
   robot["lines"].push_back(ring(0, 0, f.robot_radius + f.z_safe, color(0.1, 0.8, 0.2, 0.5), 0.01));
-  return {{"deletions", json::array()},
-          {"entities", json::array({std::move(route), std::move(obstacles), std::move(robot)})}};
+  json entities = json::array({std::move(route), std::move(obstacles), std::move(robot)});
+  // One entity per confirmed person track ("person/<id>"), so a panel can pick, follow or hide
+  // one person. A short lifetime removes a track that ended without needing a deletion.
+  for (int i = 0; i < f.track_count; ++i) {
+    const server::PersonTrack& t = f.tracks[static_cast<std::size_t>(i)];
+    json person = entity("person/" + std::to_string(t.id), "map", ns);
+    person["lifetime"] = {{"sec", 0}, {"nsec", kPersonLifetimeNs}};
+    person["metadata"].push_back(json{{"key", "track_id"}, {"value", std::to_string(t.id)}});
+    person["cylinders"].push_back({{"pose", pose(t.x, t.y, 0.0, 0.9)},
+                                   {"size", vec3(0.5, 0.5, 1.8)},
+                                   {"bottom_scale", 1.0},
+                                   {"top_scale", 1.0},
+                                   {"color", color(0.6, 0.2, 0.9, 0.5)}});
+    const double speed = std::hypot(t.vx, t.vy);
+    if (speed > 0.01) {
+      // The arrow's length is the speed: 1 m of shaft per 1 m/s.
+      person["arrows"].push_back({{"pose", pose(t.x, t.y, std::atan2(t.vy, t.vx), 1.0)},
+                                  {"shaft_length", speed},
+                                  {"shaft_diameter", 0.04},
+                                  {"head_length", 0.12},
+                                  {"head_diameter", 0.1},
+                                  {"color", color(0.6, 0.2, 0.9, 1.0)}});
+    }
+    entities.push_back(std::move(person));
+  }
+  return {{"deletions", json::array()}, {"entities", std::move(entities)}};
 }
 
 json controller_message(const TelemetryFrame& f, std::uint64_t ns) {
@@ -271,6 +325,9 @@ json command_fields(const server::Command& cmd) {
       break;
     case Op::LoadMap:
       c["path"] = cmd.path;
+      break;
+    case Op::RecordStart:
+      c["dir"] = cmd.path;
       break;
     case Op::Subscribe:
       c["rate_hz"] = cmd.rate_hz;

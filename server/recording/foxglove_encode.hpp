@@ -19,7 +19,8 @@
 
 namespace safenav::maps {
 class OccupancyMap;
-}
+class ClearanceMap;
+}  // namespace safenav::maps
 
 namespace safenav::recording {
 
@@ -31,6 +32,9 @@ std::uint64_t unix_now_ns();
 /// foxglove.Grid of the map: one INT8 field "occupancy" (nav_msgs convention: -1 unknown,
 /// 0..100 %), row 0 at the map origin, data base64.
 nlohmann::json grid_message(const maps::OccupancyMap& map, std::uint64_t stamp_ns);
+/// foxglove.Grid of the clearance field (distance to the nearest blocking cell): one FLOAT32
+/// field "clearance" [m], little-endian, same cells as the map grid.
+nlohmann::json clearance_grid_message(const maps::ClearanceMap& clearance, std::uint64_t stamp_ns);
 /// foxglove.LaserScan in frame "laser"; a beam without a return is sent as range 0.
 nlohmann::json scan_message(const server::TelemetryFrame& f, std::uint64_t stamp_ns);
 /// foxglove.FrameTransforms: map -> odom (identity), odom -> base_link, base_link -> laser.
@@ -40,8 +44,9 @@ nlohmann::json robot_pose_message(const server::TelemetryFrame& f, std::uint64_t
 /// foxglove.PoseInFrame of the goal in map (call only when f.has_goal).
 nlohmann::json goal_message(const server::TelemetryFrame& f, std::uint64_t stamp_ns);
 /// foxglove.SceneUpdate: entity "route" (line strip), "obstacles" (a cylinder per obstacle row,
-/// its barrier circle h = 0 at d = R + rho + z_safe, a velocity arrow per moving row) and
-/// "robot" (footprint ring R and the z_safe ring R + z_safe, in base_link).
+/// its barrier circle h = 0 at d = R + rho + z_safe, a velocity arrow per moving row),
+/// "robot" (footprint ring R and the z_safe ring R + z_safe, in base_link) and one entity
+/// "person/<id>" per confirmed person track (a cylinder and its velocity arrow, 0.5 s lifetime).
 nlohmann::json scene_message(const server::TelemetryFrame& f, std::uint64_t stamp_ns);
 /// safenav.Controller: the controller's numbers for the Plot panel.
 nlohmann::json controller_message(const server::TelemetryFrame& f, std::uint64_t stamp_ns);

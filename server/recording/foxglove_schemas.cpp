@@ -21,6 +21,7 @@ constexpr std::array<TopicSpec, kTopicCount> kTopics{{
     {Topic::Events, "/events", "foxglove.Log", true},
     {Topic::Commands, "/commands", "safenav.Command", false},
     {Topic::Params, "/params", "safenav.Params", false},
+    {Topic::Clearance, "/clearance", "foxglove.Grid", true},
 }};
 
 // A tiny JSON Schema builder: every listed property is required, as in the SDK's schemas.
@@ -244,6 +245,7 @@ json params() {
 json build(Topic t) {
   switch (t) {
     case Topic::Map:
+    case Topic::Clearance:
       return grid();
     case Topic::Scan:
       return laser_scan();

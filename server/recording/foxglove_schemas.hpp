@@ -22,8 +22,9 @@ enum class Topic : std::uint8_t {
   Events,      ///< /events        foxglove.Log
   Commands,    ///< /commands      safenav.Command          (recordings only)
   Params,      ///< /params        safenav.Params           (recordings only)
+  Clearance,   ///< /clearance     foxglove.Grid            (the map's clearance field, latched)
 };
-inline constexpr std::size_t kTopicCount = 10;
+inline constexpr std::size_t kTopicCount = 11;
 
 struct TopicSpec {
   Topic topic;

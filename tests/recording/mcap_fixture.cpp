@@ -40,6 +40,10 @@ server::TelemetryFrame make_frame(std::uint64_t i) {
   f.robot_radius = 0.35;
   f.obstacle_count = 3;
   for (int k = 0; k < 3; ++k) f.obstacles[k] = {3.0 + k, 1.0, 0.1, k == 0 ? 0.5 : 0.0, 0.0};
+  // Two people: one walking (its arrow), one standing (no arrow).
+  f.track_count = 2;
+  f.tracks[0] = {7, 4.0 + 0.02 * i, 1.5, 0.8, 0.1};
+  f.tracks[1] = {9, 6.0, -0.5, 0.0, 0.0};
   f.scan_seq = i + 1;
   f.scan_angle_min = -2.35;
   f.scan_angle_increment = 0.00436;

@@ -25,6 +25,7 @@ const EXPECTED_TOPICS = {
   "/robot_pose": "foxglove.PoseInFrame", "/goal": "foxglove.PoseInFrame",
   "/scene": "foxglove.SceneUpdate", "/controller": "safenav.Controller",
   "/events": "foxglove.Log", "/commands": "safenav.Command", "/params": "safenav.Params",
+  "/clearance": "foxglove.Grid",
 };
 
 function fileReadable(path) {
@@ -97,14 +98,14 @@ for (const compression of ["zstd", "none"]) {
     assert.deepEqual(counts, {
       "/map": 1, "/scan": frames, "/tf": frames, "/robot_pose": frames, "/goal": frames,
       "/scene": frames, "/controller": frames, "/events": expected.events,
-      "/commands": expected.commands, "/params": expected.params,
+      "/commands": expected.commands, "/params": expected.params, "/clearance": 1,
     });
     assert.equal(n, expected.messages);
 
     // The summary's statistics agree with what was read.
     const st = reader.statistics;
     assert.equal(st.messageCount, BigInt(n));
-    assert.equal(st.channelCount, 10);
+    assert.equal(st.channelCount, 11);
     assert.equal(st.schemaCount, 9);
     assert.equal(st.chunkCount, reader.chunkIndexes.length);
     assert.equal(st.chunkCount, expected.chunks);

@@ -6,10 +6,15 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <vector>
+
+#include "maps/clearance_map.hpp"
+#include "maps/occupancy_map.hpp"
 
 #include "server/recording/crc32.hpp"
 #include "server/recording/foxglove_encode.hpp"
@@ -103,6 +108,77 @@ TEST(Encode, SceneDrawsTheBarrierCircleAtRPlusRhoPlusZsafe) {
   EXPECT_NEAR(p["x"].get<double>(), 4.0 + 0.1 + 0.3 + 0.2, 1e-4);  // drawn to 0.1 mm
   const json c = recording::controller_message(frame(), 0);
   EXPECT_TRUE(c["clearance"].is_null());  // +inf: no obstacle row in range
+}
+
+TEST(Encode, EachPersonTrackIsItsOwnEntityWithItsVelocityArrow) {
+  auto f = frame();
+  f.track_count = 2;
+  f.tracks[0] = {7, 3.0, 2.0, 0.0, -0.6};  // walking in -y at 0.6 m/s
+  f.tracks[1] = {9, 5.0, 1.0, 0.0, 0.0};   // standing
+  const json scene = recording::scene_message(f, 0);
+  ASSERT_EQ(scene["entities"].size(), 5u);  // route, obstacles, robot, 2 people
+  const json& walker = scene["entities"][3];
+  EXPECT_EQ(walker["id"], "person/7");
+  EXPECT_EQ(walker["frame_id"], "map");
+  EXPECT_EQ(walker["lifetime"]["nsec"], 500000000);  // an ended track disappears
+  EXPECT_EQ(walker["metadata"][0]["value"], "7");
+  ASSERT_EQ(walker["cylinders"].size(), 1u);
+  EXPECT_DOUBLE_EQ(walker["cylinders"][0]["pose"]["position"]["x"].get<double>(), 3.0);
+  ASSERT_EQ(walker["arrows"].size(), 1u);
+  EXPECT_DOUBLE_EQ(walker["arrows"][0]["shaft_length"].get<double>(), 0.6);
+  // Heading -pi/2: quaternion z = sin(-pi/4).
+  EXPECT_NEAR(walker["arrows"][0]["pose"]["orientation"]["z"].get<double>(), -std::sqrt(0.5), 1e-9);
+  const json& stander = scene["entities"][4];
+  EXPECT_EQ(stander["id"], "person/9");
+  EXPECT_TRUE(stander["arrows"].empty());
+  EXPECT_EQ(recording::scene_message(frame(), 0)["entities"].size(), 3u);  // no tracks, no people
+}
+
+TEST(Encode, ClearanceGridIsTheDistanceToTheNearestBlockingCell) {
+  // A 20 x 10 map at 0.1 m with one occupied column at col 4: a cell's clearance is its
+  // distance to that column or to the map's edge, whichever is nearer (counted here).
+  std::vector<maps::CellState> cells(20 * 10, maps::CellState::Free);
+  for (int row = 0; row < 10; ++row)
+    cells[static_cast<std::size_t>(row * 20 + 4)] = maps::CellState::Occupied;
+  const maps::OccupancyMap map =
+      maps::OccupancyMap::from_cells(cells, 20, 10, 0.1, Pose2{-1.0, 2.0, 0.0});
+  const json g = recording::clearance_grid_message(maps::ClearanceMap(map), 0);
+  EXPECT_EQ(g["column_count"], 20);
+  EXPECT_EQ(g["cell_stride"], 4);
+  EXPECT_EQ(g["row_stride"], 80);
+  EXPECT_EQ(g["fields"][0]["name"], "clearance");
+  EXPECT_EQ(g["fields"][0]["type"], 7);  // FLOAT32
+  EXPECT_DOUBLE_EQ(g["pose"]["position"]["x"].get<double>(), -1.0);
+  const std::string b64 = g["data"].get<std::string>();
+  // Decode base64 (RFC 4648) independently of the encoder's own function.
+  std::string bytes;
+  int bits = 0, acc = 0;
+  const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  for (const char c : b64) {
+    if (c == '=') break;
+    acc = (acc << 6) | static_cast<int>(alphabet.find(c));
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      bytes.push_back(static_cast<char>((acc >> bits) & 0xFF));
+    }
+  }
+  ASSERT_EQ(bytes.size(), 20u * 10u * 4u);
+  for (int row = 0; row < 10; ++row) {
+    for (int col = 0; col < 20; ++col) {
+      float v = 0;
+      std::memcpy(&v, bytes.data() + (row * 20 + col) * 4, 4);
+      // From the cell's centre to the nearest blocking cell's edge; beyond the map edge
+      // counts as blocking (maps::ClearanceMap).
+      const int cells_away = std::min({std::abs(col - 4), col + 1, 20 - col, row + 1, 10 - row});
+      const double expected = (cells_away - 0.5) * 0.1;
+      if (col == 4) {
+        EXPECT_EQ(v, 0.0f);
+      } else {
+        EXPECT_NEAR(v, expected, 1e-5) << "cell " << col << "," << row;
+      }
+    }
+  }
 }
 
 TEST(Recorder, FullQueueDropsAndCountsWithoutWaiting) {

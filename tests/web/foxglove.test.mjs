@@ -24,6 +24,7 @@ const TOPICS = {
   '/map': 'foxglove.Grid', '/scan': 'foxglove.LaserScan', '/tf': 'foxglove.FrameTransforms',
   '/robot_pose': 'foxglove.PoseInFrame', '/goal': 'foxglove.PoseInFrame',
   '/scene': 'foxglove.SceneUpdate', '/controller': 'safenav.Controller', '/events': 'foxglove.Log',
+  '/clearance': 'foxglove.Grid',
 };
 const decoder = new TextDecoder();
 
@@ -84,7 +85,7 @@ for (const protocols of [['foxglove.sdk.v1'], ['foxglove.websocket.v1'], ['foxgl
 
     // Everything but /goal and /events arrives without doing anything.
     const seen = () => new Set(s.messages.map((m) => s.topicOfSub.get(m.subscriptionId)));
-    await until(() => ['/map', '/scan', '/tf', '/robot_pose', '/scene', '/controller'].every((t) => seen().has(t)), 'every frame topic');
+    await until(() => ['/map', '/clearance', '/scan', '/tf', '/robot_pose', '/scene', '/controller'].every((t) => seen().has(t)), 'every frame topic');
 
     // The map grid: INT8 occupancy, row 0 at the origin; pick a free goal 1.5..4 m away from it.
     const map = decode(s, s.messages.find((m) => s.topicOfSub.get(m.subscriptionId) === '/map')).body;
@@ -95,6 +96,33 @@ for (const protocols of [['foxglove.sdk.v1'], ['foxglove.websocket.v1'], ['foxgl
     const cells = Buffer.from(map.data, 'base64');
     assert.equal(cells.length, meta.width * meta.height);
     assert.ok(cells.some((v) => v === 100) && cells.some((v) => v === 0), 'occupied and free cells');
+
+    // The clearance grid: the map's cells, one FLOAT32 "clearance" [m] each; 0 on blocking
+    // cells, and on sampled free cells the distance from the cell's centre to the nearest
+    // blocking cell's edge (beyond the map edge blocks too), found by brute force here, within
+    // one cell (the field may be a discrete approximation).
+    const cl = decode(s, s.messages.find((m) => s.topicOfSub.get(m.subscriptionId) === '/clearance')).body;
+    assert.deepEqual(cl.fields, [{ name: 'clearance', offset: 0, type: 7 }]);
+    assert.equal(cl.column_count, map.column_count);
+    assert.equal(cl.cell_stride, 4);
+    assert.deepEqual(cl.pose, map.pose);
+    const clBytes = Buffer.from(cl.data, 'base64');
+    assert.equal(clBytes.length, cells.length * 4);
+    const clearanceAt = (i) => clBytes.readFloatLE(i * 4);
+    const occ = (i) => (cells[i] << 24) >> 24;
+    const blocking = [];
+    for (let i = 0; i < cells.length; i++) if (occ(i) !== 0) blocking.push(i);
+    for (const i of blocking.slice(0, 500)) assert.equal(clearanceAt(i), 0, `blocking cell ${i}`);
+    const mw = map.column_count, mres = map.cell_size.x;
+    for (let k = 0; k < 150; k++) {
+      const i = Math.floor(((k * 7919) % 1000) / 1000 * cells.length);
+      if (occ(i) !== 0) continue;
+      const c = i % mw, r = Math.floor(i / mw), mh = cells.length / mw;
+      let best = Math.min(c + 1, mw - c, r + 1, mh - r);
+      for (const b of blocking) best = Math.min(best, Math.hypot((b % mw) - c, Math.floor(b / mw) - r));
+      const expected = (best - 0.5) * mres;
+      assert.ok(Math.abs(clearanceAt(i) - expected) <= 1.01 * mres, `cell ${i}: ${clearanceAt(i)} m, brute force ${expected} m`);
+    }
     const pose = decode(s, s.messages.findLast((m) => s.topicOfSub.get(m.subscriptionId) === '/robot_pose')).body.pose.position;
     const res = map.cell_size.x, w = map.column_count, h = cells.length / w;
     const freeAround = (c, r, k) => {
