@@ -185,4 +185,67 @@ bool McapReader::next(McapMessage* out) {
   return true;
 }
 
+namespace {
+
+// Footer: opcode 0x02, length 20, summary_start u64, summary_offset_start u64, summary_crc u32;
+// then the closing magic. Returns false (no summary) for a cut file.
+bool statistics_time_range(const std::filesystem::path& path, std::uint64_t* start,
+                           std::uint64_t* end) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return false;
+  constexpr long kTail = 9 + 20 + 8;
+  std::string tail(kTail, '\0');
+  bool found = false;
+  if (std::fseek(f, -kTail, SEEK_END) == 0 && std::fread(tail.data(), 1, kTail, f) == kTail &&
+      tail.compare(kTail - 8, 8, kMagic) == 0 && static_cast<unsigned char>(tail[0]) == 0x02) {
+    Cursor footer{std::string_view(tail).substr(9, 20)};
+    const auto summary_start = footer.uint<std::uint64_t>();
+    const long file_end = std::ftell(f);
+    if (footer.ok && summary_start != 0 && summary_start < static_cast<std::uint64_t>(file_end) &&
+        std::fseek(f, static_cast<long>(summary_start), SEEK_SET) == 0) {
+      const std::uint64_t summary_bytes = static_cast<std::uint64_t>(file_end) - summary_start;
+      std::string summary(summary_bytes, '\0');
+      if (summary_bytes < kMaxRecordBytes &&
+          std::fread(summary.data(), 1, summary_bytes, f) == summary_bytes) {
+        Cursor c{summary};
+        while (c.ok && c.at + 9 <= summary.size() && !found) {
+          const auto op = c.uint<std::uint8_t>();
+          const auto len = c.uint<std::uint64_t>();
+          if (!c.ok || c.at + len > summary.size()) break;
+          if (op == 0x0B) {  // Statistics
+            Cursor st{std::string_view(summary).substr(c.at, len)};
+            const auto messages = st.uint<std::uint64_t>();
+            st.uint<std::uint16_t>();  // schema_count
+            st.uint<std::uint32_t>();  // channel_count
+            st.uint<std::uint32_t>();  // attachment_count
+            st.uint<std::uint32_t>();  // metadata_count
+            st.uint<std::uint32_t>();  // chunk_count
+            *start = st.uint<std::uint64_t>();
+            *end = st.uint<std::uint64_t>();
+            found = st.ok && messages > 0;
+          }
+          c.at += len;
+        }
+      }
+    }
+  }
+  std::fclose(f);
+  return found;
+}
+
+}  // namespace
+
+bool mcap_time_range(const std::filesystem::path& path, std::uint64_t* start, std::uint64_t* end) {
+  if (statistics_time_range(path, start, end)) return true;
+  McapReader reader(path);
+  McapMessage m;
+  bool any = false;
+  while (reader.next(&m)) {
+    if (!any || m.log_time < *start) *start = m.log_time;
+    if (!any || m.log_time > *end) *end = m.log_time;
+    any = true;
+  }
+  return any;
+}
+
 }  // namespace safenav::recording

@@ -64,4 +64,9 @@ class McapReader {
   bool data_end_{false};
 };
 
+/// The log times of the first and last message of `path` [ns]: from the summary's Statistics
+/// record when the file has one (an intact file: reads only the footer and summary), else by
+/// reading every message (a file cut by a crash). False if the file has no message.
+bool mcap_time_range(const std::filesystem::path& path, std::uint64_t* start, std::uint64_t* end);
+
 }  // namespace safenav::recording
