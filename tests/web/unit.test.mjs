@@ -162,3 +162,66 @@ test('access: without a token file the hello role is final; offers, requests and
   a.onDisconnect();
   assert.match(a.why('estop'), /not connected/);
 });
+
+// Issue #18: the replay's conversion of recorded Foxglove messages back into the UI's state.
+// The messages are built here as the encoder documents them (docs/api.md), independently of
+// the C++ code; the browser test web_recording checks a real recording end to end.
+import { FrameAssembler, yawOf, obstaclesOf, peopleOf } from '../../web/js/replay/foxglove_frames.js';
+import { greyOf } from '../../web/js/replay/grid_image.js';
+
+const quat = (yaw) => ({ x: 0, y: 0, z: Math.sin(yaw / 2), w: Math.cos(yaw / 2) });
+const fpose = (x, y, yaw, z = 0) => ({ position: { x, y, z }, orientation: quat(yaw) });
+
+test('replay: quaternion yaw, obstacle rows and people from a recorded scene', () => {
+  const rand = rng(seed);
+  for (let i = 0; i < 100; i++) {
+    const yaw = (rand() - 0.5) * 2 * Math.PI * 0.999;
+    close(yawOf(quat(yaw)), yaw, 1e-9, 'yaw round trip');
+  }
+  const obstacles = {
+    id: 'obstacles',
+    cylinders: [{ pose: fpose(1, 2, 0, 0.15), size: { x: 0.2, y: 0.2, z: 0.3 } }, { pose: fpose(3, 4, 0, 0.15), size: { x: 0.5, y: 0.5, z: 0.3 } }],
+    arrows: [{ pose: fpose(3, 4, Math.PI / 2, 0.3), shaft_length: 0.7 }],
+  };
+  const rows = obstaclesOf(obstacles);
+  assert.equal(rows.length, 2);
+  assert.deepEqual(rows[0], [1, 2, 0.1, 0, 0]);
+  close(rows[1][2], 0.25, 1e-12, 'radius');
+  close(rows[1][3], 0, 1e-9, 'vx');
+  close(rows[1][4], 0.7, 1e-9, 'vy');
+  const people = peopleOf([obstacles, { id: 'person/7', cylinders: [{ pose: fpose(5, 6, 0, 0.9) }], arrows: [{ pose: fpose(5, 6, Math.PI, 1), shaft_length: 1.2 }] }]);
+  assert.equal(people.length, 1);
+  assert.equal(people[0].id, '7');
+  close(people[0].vx, -1.2, 1e-9, 'person vx');
+});
+
+test('replay: a frame\'s topics assemble into one state on /controller', () => {
+  const start = 1700000000e9;
+  const a = new FrameAssembler(start);
+  const ts = (s) => ({ sec: 1700000000 + Math.floor(s), nsec: Math.round((s % 1) * 1e9) });
+  assert.equal(a.push('/scan', { start_angle: -1, end_angle: 1, ranges: [2, 0, 3] }), null);
+  assert.equal(a.push('/tf', { transforms: [{ parent_frame_id: 'base_link', child_frame_id: 'laser', translation: { x: 0.25, y: 0, z: 0 }, rotation: quat(0) }] }), null);
+  assert.equal(a.push('/robot_pose', { pose: fpose(2, 3, Math.PI / 2) }), null);
+  assert.equal(a.push('/scene', { entities: [{ id: 'route', lines: [{ points: [{ x: 2, y: 3 }, { x: 5, y: 3 }] }] }, { id: 'robot', lines: [{ points: [{ x: 0.35, y: 0 }] }] }] }), null);
+  const s = a.push('/controller', { timestamp: ts(2.5), seq: 100, v: 0.4, omega: 0.1, cmd_v: 0.45, cmd_omega: 0.05, V1: 1, clearance: null, z_safe: 0.3, qp_solve_us: 2, qp_status: 'Optimal', control_status: 'Ok', mode: 'z1', nav: 'driving', estop: false, cycle_ms: 0.2, overruns: 0 });
+  assert.ok(s);
+  assert.equal(s.seq, 100);
+  close(s.t, 2.5, 1e-6, 't from the recording start');
+  close(s.pose.yaw, Math.PI / 2, 1e-9, 'yaw');
+  assert.deepEqual(s.route, [[2, 3], [5, 3]]);
+  close(s.robot_radius, 0.35, 1e-12, 'robot radius from the footprint ring');
+  assert.deepEqual(s.scan.ranges, [2, null, 3], 'no return (0) becomes null');
+  close(s.scan.angle_increment, 1, 1e-12, 'increment');
+  close(s.scan.pose.x, 2, 1e-9, 'laser x: mounted 0.25 m ahead of a robot facing +y');
+  close(s.scan.pose.y, 3.25, 1e-9, 'laser y');
+  assert.equal(s.goal, null);
+  // The next frame starts empty: no scan unless a new one was recorded.
+  const s2 = a.push('/controller', { timestamp: ts(2.525), seq: 101, nav: 'driving' });
+  assert.equal(s2.scan, undefined);
+});
+
+test('replay: occupancy to the map_server greys the live map uses', () => {
+  assert.equal(greyOf(0), 254);
+  assert.equal(greyOf(100), 0);
+  assert.equal(greyOf(-1), 205);
+});

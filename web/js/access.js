@@ -134,6 +134,10 @@ export class AccessState {
         if (!this.has(Role.operator)) return `requesting control needs the operator role; ${lacks(Role.operator)}`;
         if (!this.otherInControl) return this.inControl ? 'you are in control already' : 'nobody is in control: take it';
         return '';
+      case 'record_start':
+      case 'record_stop':
+        // Writes files on the robot's disk, never moves it: the operator role, no lease.
+        return this.has(Role.operator) ? '' : `recording needs the operator role; ${lacks(Role.operator)}`;
       case 'lease_release':
       case 'lease_handover':
         if (!this.has(Role.operator)) return `${op === 'lease_release' ? 'releasing' : 'handing over'} control needs the operator role; ${lacks(Role.operator)}`;

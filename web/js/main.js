@@ -24,6 +24,9 @@ import { AccessState } from './access.js';
 import { ControlPanel } from './control_panel.js';
 import { SignIn, tokenStore } from './sign_in.js';
 import { applyGates } from './gates.js';
+import { RecordingPanel } from './recording_panel.js';
+import { ReplayConnection } from './replay/replay_connection.js';
+import { Timeline } from './replay/timeline.js';
 
 const STALE_AFTER_S = 1.0; // [s] no state frame for this long: robot greyed, status says stale
 const NOTICE_MS = 6000; // how long a refusal stays over the map
@@ -45,7 +48,14 @@ const stack = $('map-stack');
 const scene = new Scene(stack, view, model);
 const log = new EventLog($('log'), $('log-clear'), { level: $('log-level'), filter: $('log-filter'), download: $('log-download') });
 const navPanel = new NavPanel($('nav-feedback'));
-const conn = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
+// `safenav --replay FILE` prints the UI's address with ?replay: the recording, with a timeline.
+const replayMode = new URLSearchParams(location.search).has('replay');
+const wsBase = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}`;
+const conn = replayMode ? new ReplayConnection(`${wsBase}/`) : new Connection(`${wsBase}/ws`);
+document.body.classList.toggle('replay', replayMode);
+const timeline = replayMode
+  ? new Timeline(conn, { bar: $('replay-bar'), play: $('replay-play'), scrub: $('replay-scrub'), time: $('replay-time'), speed: $('replay-speed') })
+  : null;
 const status = new StatusPanel($('status'));
 const params = new ParamsPanel($('params'), $('params-status'), conn, (level, text) => log.add(level, text),
   { search: $('params-search'), preset: $('params-preset'), apply: $('params-preset-apply'), save: $('params-preset-save') });
@@ -195,9 +205,13 @@ const controlPanel = new ControlPanel(access, {
   signOut: () => signIn.signOut(),
 });
 
+const recordingPanel = new RecordingPanel({ button: $('record-btn'), status: $('record-status') },
+  (op) => conn.request(op), (level, text) => log.add(level, text));
+
 function applyAccess() {
   controlPanel.render();
   applyGates(access, { params, missionPanel, estop, stack });
+  recordingPanel.setLocked(replayMode ? 'this is a recording' : access.why('record_start'));
 }
 
 setInterval(() => {
@@ -300,6 +314,7 @@ conn.addEventListener('state', (e) => {
   if (access.inControl !== wasInControl) controlChanged();
   applyAccess();
   status.setState(s);
+  recordingPanel.update(s.recording);
   missionPanel.showProgress($('mission-progress'), s);
   plots?.push(s);
   log.setClock(s.t);
@@ -338,5 +353,5 @@ import('./plots.js').then(({ Plots }) => {
 });
 
 // Handle for tests and the browser console (read-only use).
-window.safenav = { view, model, scene, mapLayer, conn, colors, access, log, get plots() { return plots; } };
+window.safenav = { view, model, scene, mapLayer, conn, colors, access, log, timeline, get plots() { return plots; } };
 conn.start();

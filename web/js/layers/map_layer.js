@@ -16,7 +16,8 @@ export class MapLayer {
     this.onChange = onChange;
   }
 
-  /** Loads meta.image (API v1 map message); resolves when the image is ready to draw. */
+  /** Loads meta.image (API v1 map message), or meta.blob when given (a replay's map, made in the
+   *  page: the CSP lets fetch() reach only this server); resolves when ready to draw. */
   async setMap(meta) {
     const token = ++this.#loading;
     if (!meta || typeof meta.image !== 'string' || !(meta.resolution > 0) || !Array.isArray(meta.origin)) {
@@ -25,9 +26,13 @@ export class MapLayer {
     }
     this.onChange('loading map…');
     try {
-      const response = await fetch(meta.image, { cache: 'no-cache', headers: this.requestHeaders() });
-      if (!response.ok) throw new Error(`HTTP ${response.status} for ${meta.image}`);
-      const bitmap = await createImageBitmap(await response.blob());
+      let blob = meta.blob;
+      if (!(blob instanceof Blob)) {
+        const response = await fetch(meta.image, { cache: 'no-cache', headers: this.requestHeaders() });
+        if (!response.ok) throw new Error(`HTTP ${response.status} for ${meta.image}`);
+        blob = await response.blob();
+      }
+      const bitmap = await createImageBitmap(blob);
       if (token !== this.#loading) return;
       const off = new OffscreenCanvas(bitmap.width, bitmap.height);
       off.getContext('2d').drawImage(bitmap, 0, 0);
