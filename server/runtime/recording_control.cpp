@@ -95,10 +95,10 @@ Reply RecordingControl::stop() {
   result["recording"] = false;
   const auto st = recorder_->stats();
   spdlog::info(
-      "recorded {} messages ({} frames) in {} chunks ({} bytes) to {}; {} dropped, {} "
-      "write errors",
-      st.messages, st.frames, st.chunks, st.bytes, recorder_->file().string(),
-      result["dropped"].get<std::uint64_t>(), st.write_errors);
+      "recorded {} messages in {} chunks ({} bytes) to {}; {} dropped, {} write errors ({} "
+      "frames)",
+      st.messages, st.chunks, st.bytes, recorder_->file().string(),
+      result["dropped"].get<std::uint64_t>(), st.write_errors, st.frames);
   last_ = counts();
   recorder_.reset();
   return Reply::accepted(std::move(result));
