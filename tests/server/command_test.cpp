@@ -92,6 +92,22 @@ TEST(Command, EveryOpOfTheProtocolParses) {
   EXPECT_EQ(to_string(Op::LeaseRequest), "lease_request");
 }
 
+TEST(Command, RecordStartTakesAnOptionalDirAndRecordStopNothing) {
+  const Command start = ok(R"({"op":"record_start"})");
+  EXPECT_EQ(start.op, Op::RecordStart);
+  EXPECT_EQ(start.path, "");
+  EXPECT_EQ(ok(R"({"op":"record_start","dir":"runs/today"})").path, "runs/today");
+  EXPECT_EQ(ok(R"({"op":"record_stop"})").op, Op::RecordStop);
+  EXPECT_FALSE(is_session_op(Op::RecordStart));
+  EXPECT_EQ(to_string(Op::RecordStop), "record_stop");
+  EXPECT_THAT(bad(R"({"op":"record_start","dir":3})").message, HasSubstr("dir must be a string"));
+  EXPECT_THAT(bad(R"({"op":"record_start","file":"x"})").message,
+              HasSubstr("unknown field 'file'"));
+  EXPECT_THAT(bad(R"({"op":"record_stop","dir":"x"})").message, HasSubstr("unknown field 'dir'"));
+  EXPECT_THAT(bad(R"({"op":"record_start","dir":")" + std::string(600, 'a') + R"("})").message,
+              HasSubstr("too long"));
+}
+
 TEST(Command, LeaseRequestTakesNoFields) {
   const CommandError e = bad(R"({"op":"lease_request","to":"s1"})");
   EXPECT_EQ(e.code, ErrorCode::InvalidField);
