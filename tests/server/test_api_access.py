@@ -258,7 +258,38 @@ class TokensAndRoles(ServerTestCase):
         path, cls.tokens = write_token_file(
             folder, {"alice": ["operator", "tuner"], "wall": ["viewer"]})
         cls.log_dir = os.path.join(folder, "log")
-        return ("--tokens", path, "--log-dir", cls.log_dir)
+        cls.recordings = os.path.join(folder, "recordings")
+        return ("--tokens", path, "--log-dir", cls.log_dir, "--recordings", cls.recordings)
+
+    def test_only_an_operator_records_and_only_into_the_recording_folder(self):
+        stranger = self.connect()
+        self.assertEqual(stranger.request({"op": "record_start"})["code"], "not_allowed")
+        wall = self.connect()
+        self.assertEqual(wall.request({"op": "auth", "token": self.tokens["wall"]})["type"], "ack")
+        err = wall.request({"op": "record_start"})
+        self.assertEqual(err["code"], "not_allowed", err)
+        alice = self.connect()
+        self.assertEqual(alice.request({"op": "auth", "token": self.tokens["alice"]})["type"], "ack")
+        err = alice.request({"op": "record_start", "dir": "../escape"})
+        self.assertEqual(err["code"], "invalid_field", err)
+        self.assertFalse(os.path.exists(os.path.join(self.dir.name, "escape")))
+        ack = alice.request({"op": "record_start", "dir": "run-1"})
+        self.assertEqual(ack["type"], "ack", ack)
+        name = ack["result"]["file"]
+        self.assertRegex(name, r"^safenav-\d{8}-\d{6}(-\d+)?\.mcap$")
+        self.assertEqual(os.path.dirname(ack["result"]["path"]), os.path.join(self.recordings, "run-1"))
+        self.assertEqual(alice.request({"op": "record_start"})["code"], "busy")
+        s = alice.latest_state(where=lambda s: s.get("recording", {}).get("active")
+                               and s["recording"]["frames"] > 10)
+        self.assertEqual(s["recording"]["file"], name)
+        self.assertEqual(wall.request({"op": "record_stop"})["code"], "not_allowed")
+        ack = alice.request({"op": "record_stop"})
+        self.assertEqual(ack["type"], "ack", ack)
+        self.assertEqual(ack["result"]["file"], name)
+        self.assertGreater(ack["result"]["bytes"], 0)
+        self.assertEqual(ack["result"]["dropped"], 0)
+        self.assertTrue(os.path.isfile(os.path.join(self.recordings, "run-1", name)))
+        self.assertEqual(alice.request({"op": "record_stop"})["code"], "invalid_field")
 
     def bearer(self, name):
         return {"Authorization": "Bearer " + self.tokens[name]}
