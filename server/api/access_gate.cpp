@@ -49,6 +49,8 @@ json requested_value(const Command& cmd) {
     case Op::SetZones:
       if (!cmd.path.empty()) return {{"path", cmd.path}};
       return {{"filters", cmd.zone_filters.size()}};
+    case Op::RecordStart:
+      return {{"dir", cmd.path}};
     case Op::LeaseHandover:
       return {{"to", cmd.target}};
     case Op::Subscribe:
@@ -117,6 +119,9 @@ security::Operation operation_of(Op op) {
     case Op::LeaseRequest:
       // Asking needs what taking needs: the operator role.
       return Operation::lease_acquire;
+    case Op::RecordStart:
+    case Op::RecordStop:
+      return Operation::record;
     case Op::GetParams:
     case Op::Subscribe:
     case Op::Heartbeat:

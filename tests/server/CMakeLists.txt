@@ -26,6 +26,11 @@ if(TARGET safenav_mission)
   target_link_libraries(server_control_loop_no_alloc_test PRIVATE safenav_runtime GTest::gtest_main)
   safenav_discover_tests(server_control_loop_no_alloc_test LABELS "server;integration"
                          DISCOVERY_TIMEOUT 60)
+  # Issue #18: a live recording has one frame per control cycle (FrameRing -> Recorder).
+  add_executable(server_recording_frames_test recording_frames_test.cpp)
+  target_link_libraries(server_recording_frames_test PRIVATE safenav_runtime GTest::gtest_main)
+  safenav_discover_tests(server_recording_frames_test LABELS "server;recording;integration"
+                         DISCOVERY_TIMEOUT 60)
 endif()
 
 if(TARGET safenav-mission)
