@@ -60,7 +60,7 @@ bool valid(const ControlInput& in) {
   if (!finite(in.pose) || !finite(in.goal) || !std::isfinite(in.velocity.v) ||
       !std::isfinite(in.velocity.omega) || in.obstacles.size < 0 ||
       in.obstacles.size > kMaxObstacles || !std::isfinite(in.command_delay) ||
-      !std::isfinite(in.scan_age)) {
+      !std::isfinite(in.scan_age) || !std::isfinite(in.scan_period) || in.scan_period < 0.0) {
     return false;
   }
   for (const Twist2& c : in.sent_commands) {
@@ -178,7 +178,10 @@ ControlOutput Controller::step(const ControlInput& in) {
     solver_.reset();
     return finish(ControlStatus::DelayExceeded, zero);
   }
-  if (in.scan_age < 0.0 || in.scan_age > p.max_scan_age + 1e-6) {
+  // A 10 Hz laser delivers every scan older than the 40 Hz bound: the bound follows the laser's
+  // own period (the compensation and the margin below are sized by the actual age).
+  const double max_age = std::max(p.max_scan_age, p.max_scan_age_periods * in.scan_period);
+  if (in.scan_age < 0.0 || in.scan_age > max_age + 1e-6) {
     solver_.reset();
     return finish(ControlStatus::ScanTooOld, zero);
   }
@@ -275,10 +278,16 @@ ControlOutput Controller::step(const ControlInput& in) {
       if (most_violated < 0 || barriers[i].h < barriers[static_cast<std::size_t>(most_violated)].h)
         most_violated = static_cast<int>(i);
     }
+    // A person may turn toward the robot at any moment: the bound (which carries the
+    // guarantee) takes their closing speed as at least person_speed_bound, whatever the
+    // estimate, so the robot can always stop before a person walking at that speed reaches
+    // the clearance (the zeroing rows keep the estimate: they only shape the approach).
+    Barrier for_bound = barriers[i];
+    if (o.person) for_bound.closing_speed = std::max(for_bound.closing_speed, p.person_speed_bound);
     forward_bound =
-        std::min(forward_bound, braking_speed_bound(barriers[i], v0_high, v_box.hi, braking_grow));
+        std::min(forward_bound, braking_speed_bound(for_bound, v0_high, v_box.hi, braking_grow));
     forward_hold =
-        std::min(forward_hold, braking_speed_bound(barriers[i], v0_high, v_box.hi, braking_hold));
+        std::min(forward_hold, braking_speed_bound(for_bound, v0_high, v_box.hi, braking_hold));
     if (p.max_reverse_speed > 0.0) {
       // Backing up is driving forward in the mirrored frame.
       Obstacle mirrored = o;
@@ -286,7 +295,8 @@ ControlOutput Controller::step(const ControlInput& in) {
       mirrored.y = -o.y;
       mirrored.vx = -o.vx;
       mirrored.vy = -o.vy;
-      const Barrier mb = barrier(mirrored, p.robot_radius, z);
+      Barrier mb = barrier(mirrored, p.robot_radius, z);
+      if (o.person) mb.closing_speed = std::max(mb.closing_speed, p.person_speed_bound);
       reverse_bound =
           std::min(reverse_bound, braking_speed_bound(mb, -v0_high, -v_box.lo, braking_grow));
     }

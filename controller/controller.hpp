@@ -49,6 +49,9 @@ struct ControlInput {
   double command_delay{-1.0};
   /// [s] age of `obstacles`: time of `pose` minus the scan's time stamp (>= 0).
   double scan_age{0.0};
+  /// [s] the laser's own scan period (its PARA/`scan_time`, e.g. SCIP's 60 / SCAN rpm); 0:
+  /// unknown. A scan up to max_scan_age_periods of these old is accepted besides max_scan_age.
+  double scan_period{0.0};
   /// Commands sent in the last periods, oldest first (back() = one period ago). Empty: the
   /// controller's own outputs since reset(), which is right when each is sent unchanged.
   std::span<const Twist2> sent_commands{};

@@ -29,6 +29,9 @@ const ParamField kFields[] = {
     real("point_radius", &P::point_radius, 0.0, 0.5, "m", "radius given to each laser point"),
     real("z_safe_person", &P::z_safe_person, 0.0, 3.0, "m",
          "clearance kept to people (confirmed tracker tracks); never less than z_safe"),
+    real("person_speed_bound", &P::person_speed_bound, 0.0, 3.0, "m/s",
+         "people may walk toward the robot at up to this at any moment: the braking bound keeps "
+         "the stopping distance to that"),
     real("k1", &P::k1, 0.01, 20.0, "", "virtual steering gain, delta* = atan(-k1 theta) (eq. 6)"),
     real("k2", &P::k2, 0.0, 50.0, "", "steering convergence z1' = -k2 (v/r) z1 (eq. 11)"),
     real("k3", &P::k3, 0.01, 10.0, "1/s", "slow-down zone speed v <= k3 r"),
@@ -60,7 +63,10 @@ const ParamField kFields[] = {
     real("max_actuation_delay", &P::max_actuation_delay, 0.0, 0.5, "s",
          "delay bound D of the guarantee: a larger (measured) delay stops the robot"),
     real("max_scan_age", &P::max_scan_age, 0.0, 0.5, "s",
-         "obstacles from an older scan stop the robot"),
+         "obstacles from an older scan stop the robot (unless within max_scan_age_periods)"),
+    real("max_scan_age_periods", &P::max_scan_age_periods, 0.0, 10.0, "",
+         "a scan at most this many of the laser's own scan periods old is accepted too (10 Hz "
+         "lasers)"),
     real("velocity_lag", &P::velocity_lag, 0.0, 0.5, "s",
          "bound on the first-order lag of the base's velocity response"),
     real("speed_measurement_error", &P::speed_measurement_error, 0.0, 0.5, "",

@@ -25,6 +25,9 @@ struct ControllerParams {
   double safety_margin{0.02};  ///< [m] extra clearance for odometry/latency error
   double point_radius{0.02};   ///< [m] radius given to each laser obstacle point
   double z_safe_person{0.50};  ///< [m] clearance kept to people (confirmed tracks)
+  /// [m/s] people are assumed to be able to walk toward the robot at up to this at any moment:
+  /// the braking bound keeps the stopping distance to that (docs/controller.md §3.2, §7)
+  double person_speed_bound{1.0};
   // Control law gains (paper eqs. 6-11).
   double k1{1.0};                     ///< [-] virtual-steering gain, delta* = atan(-k1 theta)
   double k2{3.0};                     ///< [-] steering convergence, z1' = -k2 (v/r) z1 (eq. 11)
@@ -46,9 +49,12 @@ struct ControllerParams {
   double max_angular_acceleration{2.0};  ///< [rad/s^2]
   double control_period{0.025};          ///< [s] one control step (Hokuyo at 40 Hz)
   // The loop as it runs (docs/controller.md §3.3): the bounds the guarantee is stated for.
-  double actuation_delay{0.0};          ///< [s] command -> base delay when none is measured
-  double max_actuation_delay{0.10};     ///< [s] bound D: a larger measured delay stops the robot
-  double max_scan_age{0.075};           ///< [s] older obstacle data stops the robot
+  double actuation_delay{0.0};       ///< [s] command -> base delay when none is measured
+  double max_actuation_delay{0.10};  ///< [s] bound D: a larger measured delay stops the robot
+  double max_scan_age{0.075};        ///< [s] older obstacle data stops the robot
+  /// [-] ... unless it is at most this many of the laser's own scan periods old (a 10 Hz laser
+  /// delivers every scan older than max_scan_age)
+  double max_scan_age_periods{2.0};
   double velocity_lag{0.05};            ///< [s] bound on the base's first-order velocity lag
   double speed_measurement_error{0.1};  ///< [-] bound on |measured - true| / true speed
   double recovery_speed{0.10};          ///< [m/s] speed cap while outside the safe set

@@ -183,7 +183,7 @@ EpisodeResult run_episode(const Episode& ep) {
     }
   };
   update_presence(ep.start);
-  const LaserSpec laser;
+  const LaserSpec& laser = ep.laser;
   std::vector<float> ranges;
   const ExtractionSettings extraction{p.scan_sectors, p.scan_influence_range, p.point_radius};
   // As the server runs it (navigator.cpp): the tracker sees every scan with the pose at it.
@@ -199,6 +199,11 @@ EpisodeResult run_episode(const Episode& ep) {
   result.z_reference =
       ep.z_safe_change_time >= 0.0 ? std::min(p.z_safe, ep.z_safe_changed) : p.z_safe;
   const double z_person = std::max(p.z_safe, p.z_safe_person);
+  const double sight = person_sight_distance(
+      p, ep.person_speed_bound,
+      std::max(p.max_scan_age,
+               p.max_scan_age_periods * std::max(1, loop.scan_period_periods) * p.control_period));
+  double check_time = 0.0;
   auto check = [&](const Pose2& pose, const Twist2& vel) {
     double gap = wall_clearance(pose, p.robot_radius, ep.walls);
     for (const Segment& s : ep.walls) {
@@ -218,6 +223,39 @@ EpisodeResult run_episode(const Episode& ep) {
       }
       if (c.person) {
         if (closing) result.min_clearance_person = std::min(result.min_clearance_person, cl.gap);
+        if (closing && cl.gap < z_person - kClearanceTolerance &&
+            result.person_violation_time < 0.0) {
+          result.person_violation_time = check_time;
+          result.person_violation_speed = std::abs(vel.v);
+        }
+        // Passive safety is judged at the first contact: the simulated person then walks on
+        // through the robot, and what follows means nothing.
+        if (cl.gap <= 0.0 && !result.person_contact) {
+          result.person_contact = true;
+          result.person_contact_closing = closing;
+        }
+        // The people assumption: slow enough, and in view whenever it is near enough to matter.
+        const double bearing = wrap_angle(std::atan2(c.y - pose.y, c.x - pose.x) - pose.yaw);
+        const bool in_view = std::abs(bearing) <= -laser.angle_min &&
+                             std::hypot(c.x - pose.x, c.y - pose.y) <=
+                                 std::min<double>(p.track_range, laser.range_max);
+        if (std::hypot(c.vx, c.vy) > ep.person_speed_bound || (cl.gap < sight && !in_view)) {
+          result.person_assumption_held = false;
+        }
+        // ... and tracked on its own: farther than track_cluster_gap from everything else (any
+        // two returns on two such surfaces are farther apart, so they never share a cluster).
+        if (cl.gap < sight) {
+          for (std::size_t j = 0; j < world.size(); ++j) {
+            const Circle& o = world[j];
+            if (j != i && present[j] &&
+                std::hypot(o.x - c.x, o.y - c.y) - o.radius - c.radius <= p.track_cluster_gap) {
+              result.person_assumption_held = false;
+            }
+          }
+          if (wall_clearance({c.x, c.y, 0.0}, c.radius, ep.walls) <= p.track_cluster_gap) {
+            result.person_assumption_held = false;
+          }
+        }
       } else {
         gap = std::min(gap, cl.gap);
       }
@@ -235,6 +273,8 @@ EpisodeResult run_episode(const Episode& ep) {
     std::vector<Circle> circles;
   };
   std::deque<Snapshot> past;
+  Snapshot seen;      // what the last scan showed
+  int scan_step = 0;  // the control step whose world it shows
   std::deque<Twist2> in_flight;
   Twist2 applied{};
   bool changed = false;
@@ -254,9 +294,14 @@ EpisodeResult run_episode(const Episode& ep) {
     }
     past.push_back(std::move(now));
     while (static_cast<int>(past.size()) > loop.scan_age_periods + 1) past.pop_front();
-    const Snapshot& seen = past.front();
-    const int age_periods = static_cast<int>(past.size()) - 1;
-    simulate_scan(seen.pose, seen.circles, ep.walls, laser, ranges);
+    // A new scan every scan_period_periods; in between the last one, one period older each time.
+    const bool new_scan = k % std::max(1, loop.scan_period_periods) == 0;
+    if (new_scan) {
+      seen = past.front();
+      scan_step = k - (static_cast<int>(past.size()) - 1);
+      simulate_scan(seen.pose, seen.circles, ep.walls, laser, ranges);
+    }
+    const int age_periods = k - scan_step;
     const ScanView view{ranges,          laser.angle_min, laser.angle_increment,
                         laser.range_min, laser.range_max, {}};
     ControlInput in;
@@ -268,9 +313,12 @@ EpisodeResult run_episode(const Episode& ep) {
     if (loop.inform_controller) {
       in.scan_age = age_periods * T;
       in.command_delay = loop.delay_periods * T;
+      in.scan_period = std::max(1, loop.scan_period_periods) * T;
+    } else if (loop.assumed_delay >= 0.0) {
+      in.command_delay = loop.assumed_delay;
     }
     if (tracker) {
-      tracker->update(view, seen.pose, (k - age_periods) * T);
+      tracker->update(view, seen.pose, scan_step * T);
       tracker->annotate(in.obstacles, beams);
     }
     if (ep.give_obstacle_velocity) {
@@ -326,6 +374,7 @@ EpisodeResult run_episode(const Episode& ep) {
         circle.y += circle.vy * T / kChecks;
       }
       update_presence(base.pose());
+      check_time = t + (j + 1) * T / kChecks;
       check(base.pose(), base.velocity());
     }
     result.time = (k + 1) * T;
@@ -334,6 +383,17 @@ EpisodeResult run_episode(const Episode& ep) {
   result.violated = result.min_clearance < result.z_reference - kClearanceTolerance;
   result.violated_person = result.min_clearance_person < z_person - kClearanceTolerance;
   return result;
+}
+
+double person_sight_distance(const ControllerParams& p, double person_speed_bound,
+                             double max_scan_age) {
+  constexpr double kTrackerSettling = 0.5;  // [s] confirmation and filter convergence (§3.2)
+  const double age = max_scan_age >= 0.0 ? max_scan_age : p.max_scan_age;
+  const double latency = p.control_period + p.max_actuation_delay + p.velocity_lag + age;
+  const double stop_time = p.max_speed / p.max_linear_acceleration + latency;
+  return std::max(p.z_safe, p.z_safe_person) + p.safety_margin +
+         p.max_speed * p.max_speed / (2.0 * p.max_linear_acceleration) + p.max_speed * latency +
+         person_speed_bound * (stop_time + kTrackerSettling);
 }
 
 Episode random_episode(std::uint64_t seed, double arena) {
@@ -389,7 +449,7 @@ const char* to_string(Scenario s) {
   return "unknown";
 }
 
-Episode scenario_episode(Scenario kind, std::uint64_t seed) {
+Episode scenario_episode(Scenario kind, std::uint64_t seed, double max_person_speed) {
   if (kind == Scenario::Clutter) return random_episode(seed);
   std::mt19937_64 rng(seed * 7919 + static_cast<std::uint64_t>(kind));
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -462,7 +522,7 @@ Episode scenario_episode(Scenario kind, std::uint64_t seed) {
       ep.goal = {10.0, uniform(-1.0, 1.0), 0.0};
       const int count = 1 + static_cast<int>(unit(rng) * 4);
       for (int i = 0; i < count; ++i) {
-        const double speed = uniform(0.3, 2.0);
+        const double speed = uniform(0.3, max_person_speed);
         const double cross_x = uniform(2.5, 8.0);
         const double cross_t = uniform(2.0, 14.0);
         const double side = unit(rng) < 0.5 ? -1.0 : 1.0;

@@ -37,6 +37,12 @@ struct LoopConditions {
   double speed_error{0.0};       ///< measured speed and yaw rate = true x (1 + this)
   int scan_age_periods{0};       ///< each scan shows the world this many periods ago
   bool inform_controller{true};  ///< pass the delay and scan age in ControlInput
+  /// A new scan every this many control periods (1: every period, the UTM-30LX at 40 Hz; 4:
+  /// 100 ms, the URG-04LX); in between the controller gets the last one, older each period.
+  int scan_period_periods{1};
+  /// [s] with inform_controller = false and this >= 0: the delay the controller is told
+  /// instead of the true one (a configured delay that is wrong); < 0: it is told nothing.
+  double assumed_delay{-1.0};
 };
 
 /// A planar laser like the Hokuyo UTM-30LX, at the base_link origin.
@@ -47,6 +53,10 @@ struct LaserSpec {
   double range_min{0.023};                ///< [m]
   double range_max{30.0};                 ///< [m]
 };
+
+/// The Hokuyo URG-04LX (PP: ARES 1024, AMIN 44, AMAX 725, AFRT 384, DMAX 5.6 m, 600 rpm):
+/// 682 beams over 240 deg; the caller scans it every 100 ms (LoopConditions).
+inline LaserSpec urg_04lx() { return {682, -340 * 0.00613592315, 0.00613592315, 0.02, 5.6}; }
 
 /// Ranges [m] seen from `pose` (+infinity for no return). `ranges` is resized to spec.beams.
 void simulate_scan(const Pose2& pose, const std::vector<Circle>& circles, const LaserSpec& spec,
@@ -77,7 +87,18 @@ struct Episode {
   double z_safe_change_time{-1.0};  ///< [s] if >= 0, z_safe becomes z_safe_changed then
   double z_safe_changed{0.0};       ///< [m]
   bool baseline{false};  ///< drive with the baseline law (baseline.hpp) instead of Controller
+  LaserSpec laser{};     ///< the simulated laser (default: UTM-30LX)
+  /// [m/s] the people assumption (docs/controller.md §7, assumption 7): people walk at no more
+  /// than this, and are in the laser's view from the gap person_sight_distance() on
+  double person_speed_bound{1.0};
 };
+
+/// [m] gap to a person from which the people assumption needs it in view: what the robot needs
+/// to stop from full speed (braking distance, travel over the worst delay, lag and scan age),
+/// the person's travel over that stopping time plus the tracker's settling time, and
+/// z_safe_person + safety_margin.
+double person_sight_distance(const ControllerParams& p, double person_speed_bound,
+                             double max_scan_age = -1.0);
 
 struct EpisodeResult {
   bool reached{false};
@@ -89,6 +110,13 @@ struct EpisodeResult {
   bool violated{false};
   double min_clearance_person{0.0};  ///< [m] smallest gap to a person, robot closing it itself
   bool violated_person{false};       ///< that gap < z_safe_person - 1 mm
+  /// Every person walked at <= Episode::person_speed_bound and was in the laser's view (field
+  /// of view, track_range) whenever its gap was below person_sight_distance()
+  bool person_assumption_held{true};
+  bool person_contact{false};          ///< some person's gap reached 0 (a collision)
+  bool person_contact_closing{false};  ///< at the first contact the robot moved toward it
+  double person_violation_speed{0.0};  ///< [m/s] robot speed at the first person violation
+  double person_violation_time{-1.0};  ///< [s] its time
   /// [m] smallest gap to anything while the robot's own motion closes it (v toward it)
   double min_clearance_approaching{0.0};
   double z_reference{0.0};  ///< [m] the z_safe `violated` is judged against
@@ -122,8 +150,9 @@ enum class Scenario : int {
 };
 const char* to_string(Scenario s);
 
-/// One episode of the given kind from `seed` (reproducible).
-Episode scenario_episode(Scenario kind, std::uint64_t seed);
+/// One episode of the given kind from `seed` (reproducible); people walk at 0.3 m/s to
+/// `max_person_speed`.
+Episode scenario_episode(Scenario kind, std::uint64_t seed, double max_person_speed = 2.0);
 
 /// Loop conditions drawn uniformly within the stated bounds (docs/controller.md §7):
 /// delay 0..max_delay_periods, lag 0..max_lag, speed error +-max_speed_error, scan age
