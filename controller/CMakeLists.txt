@@ -8,6 +8,7 @@ add_library(safenav_controller STATIC
   clf.cpp
   cbf.cpp
   delay_prediction.cpp
+  delay_estimator.cpp
   obstacles.cpp
   obstacle_tracker.cpp
   qp_problem.cpp

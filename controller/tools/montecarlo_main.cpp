@@ -28,7 +28,7 @@ struct Tally {
   int episodes{0}, reached{0}, violations{0}, person_violations{0}, infeasible{0}, refused{0},
       stuck{0}, failed{0};
   // People, split by the people assumption (docs/controller.md §7, assumption 7).
-  int people_within{0}, person_violations_within{0};
+  int people_within{0}, person_violations_within{0}, person_violations_within_creeping{0};
   int people_outside{0}, person_violations_outside{0}, contacts_outside{0},
       contacts_closing_outside{0};
   double worst_person_within{1e9};
@@ -54,8 +54,10 @@ void add(Tally& t, const sim::Episode& ep, const sim::EpisodeResult& r) {
   if (!has_people) return;
   if (r.person_assumption_held) {
     ++t.people_within;
-    t.person_violations_within += r.violated_person;
-    t.worst_person_within = std::min(t.worst_person_within, r.min_clearance_person - z_person);
+    t.person_violations_within += r.violated_person_moving;
+    t.person_violations_within_creeping += r.violated_person;
+    t.worst_person_within =
+        std::min(t.worst_person_within, r.min_clearance_person_moving - z_person);
   } else {
     ++t.people_outside;
     t.person_violations_outside += r.violated_person;
@@ -114,6 +116,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-person-speed", max_person_speed,
                  "[m/s] people walk at 0.3 m/s to this (default 2.0)")
       ->check(CLI::Range(0.3, 5.0));
+  double person_param = -1.0;
+  app.add_option("--person-speed-param", person_param,
+                 "[m/s] override the controller's person_speed_bound (0: the braking bound uses "
+                 "the tracker's estimate alone, as before)")
+      ->check(CLI::Range(0.0, 3.0));
   double person_speed_bound = sim::Episode{}.person_speed_bound;
   app.add_option("--person-speed-bound", person_speed_bound,
                  "[m/s] people assumption: person speed bound (default 1.0)")
@@ -198,6 +205,7 @@ int main(int argc, char** argv) {
         if (cond.max_delay_param >= 0.0) ep.params.max_actuation_delay = cond.max_delay_param;
         ep.baseline = law == 1;
         ep.person_speed_bound = person_speed_bound;
+        if (person_param >= 0.0) ep.params.person_speed_bound = person_param;
         if (laser_choice == "urg-04lx") {
           // A 10 Hz scan every 4 periods, delivered up to 4 periods (100 ms) late: ages up to
           // 175 ms, within max_scan_age_periods (2) x 100 ms.
@@ -239,15 +247,17 @@ int main(int argc, char** argv) {
       "parameters)\n\n",
       person_speed_bound, sim::person_sight_distance(ControllerParams{}, person_speed_bound));
   std::printf(
-      "| condition | people episodes within | person violations within | worst within | "
+      "| condition | people episodes within | person violations within (robot closing > 2 cm/s) "
+      "| worst within | ... counting any closing > 1 mm/s | "
       "people episodes outside | person violations outside (robot closing) | contacts outside | "
-      "contacts with the robot moving toward the person |\n|---|---|---|---|---|---|---|---|\n");
+      "contacts with the robot moving toward the person |\n|---|---|---|---|---|---|---|---|---|"
+      "\n");
   for (std::size_t i = 0; i < people.size(); ++i) {
     const Tally& t = people[i];
-    std::printf("| %s | %d | %d | %s | %d | %d | %d | %d |\n", people_names[i].c_str(),
+    std::printf("| %s | %d | %d | %s | %d | %d | %d | %d | %d |\n", people_names[i].c_str(),
                 t.people_within, t.person_violations_within, metres(t.worst_person_within).c_str(),
-                t.people_outside, t.person_violations_outside, t.contacts_outside,
-                t.contacts_closing_outside);
+                t.person_violations_within_creeping, t.people_outside, t.person_violations_outside,
+                t.contacts_outside, t.contacts_closing_outside);
   }
   std::printf("seed=%llu episodes=%d scenario=%s heading=%s track=%d suite=%s\n",
               static_cast<unsigned long long>(seed), episodes, scenario.c_str(), heading.c_str(),

@@ -123,6 +123,12 @@ bool approaching(const Pose2& p, const Twist2& v, const Closest& c) {
   return std::abs(v.v) > 1e-3 && v.v * (std::cos(p.yaw) * c.dx + std::sin(p.yaw) * c.dy) > 0.0;
 }
 
+/// ... at more than `speed` [m/s] (the component of its velocity toward the point).
+bool closing_faster_than(const Pose2& p, const Twist2& v, const Closest& c, double speed) {
+  const double d = std::hypot(c.dx, c.dy);
+  return d > 0.0 && v.v * (std::cos(p.yaw) * c.dx + std::sin(p.yaw) * c.dy) / d > speed;
+}
+
 }  // namespace
 
 void simulate_scan(const Pose2& pose, const std::vector<Circle>& circles,
@@ -195,6 +201,7 @@ EpisodeResult run_episode(const Episode& ep) {
   result.min_clearance = inf;
   result.min_clearance_moving = inf;
   result.min_clearance_person = inf;
+  result.min_clearance_person_moving = inf;
   result.min_clearance_approaching = inf;
   result.z_reference =
       ep.z_safe_change_time >= 0.0 ? std::min(p.z_safe, ep.z_safe_changed) : p.z_safe;
@@ -223,6 +230,9 @@ EpisodeResult run_episode(const Episode& ep) {
       }
       if (c.person) {
         if (closing) result.min_clearance_person = std::min(result.min_clearance_person, cl.gap);
+        if (closing_faster_than(pose, vel, cl, kStoppedSpeed)) {
+          result.min_clearance_person_moving = std::min(result.min_clearance_person_moving, cl.gap);
+        }
         if (closing && cl.gap < z_person - kClearanceTolerance &&
             result.person_violation_time < 0.0) {
           result.person_violation_time = check_time;
@@ -232,7 +242,7 @@ EpisodeResult run_episode(const Episode& ep) {
         // through the robot, and what follows means nothing.
         if (cl.gap <= 0.0 && !result.person_contact) {
           result.person_contact = true;
-          result.person_contact_closing = closing;
+          result.person_contact_closing = closing_faster_than(pose, vel, cl, kStoppedSpeed);
         }
         // The people assumption: slow enough, and in view whenever it is near enough to matter.
         const double bearing = wrap_angle(std::atan2(c.y - pose.y, c.x - pose.x) - pose.yaw);
@@ -382,6 +392,8 @@ EpisodeResult run_episode(const Episode& ep) {
   result.mean_speed = result.time > 0.0 ? path_length / result.time : 0.0;
   result.violated = result.min_clearance < result.z_reference - kClearanceTolerance;
   result.violated_person = result.min_clearance_person < z_person - kClearanceTolerance;
+  result.violated_person_moving =
+      result.min_clearance_person_moving < z_person - kClearanceTolerance;
   return result;
 }
 

@@ -110,11 +110,15 @@ struct EpisodeResult {
   bool violated{false};
   double min_clearance_person{0.0};  ///< [m] smallest gap to a person, robot closing it itself
   bool violated_person{false};       ///< that gap < z_safe_person - 1 mm
+  /// [m] the same, only while the robot closes it faster than kStoppedSpeed
+  double min_clearance_person_moving{0.0};
+  bool violated_person_moving{false};  ///< that gap < z_safe_person - 1 mm
   /// Every person walked at <= Episode::person_speed_bound and was in the laser's view (field
   /// of view, track_range) whenever its gap was below person_sight_distance()
   bool person_assumption_held{true};
-  bool person_contact{false};          ///< some person's gap reached 0 (a collision)
-  bool person_contact_closing{false};  ///< at the first contact the robot moved toward it
+  bool person_contact{false};  ///< some person's gap reached 0 (a collision)
+  /// at the first contact the robot moved toward it faster than kStoppedSpeed
+  bool person_contact_closing{false};
   double person_violation_speed{0.0};  ///< [m/s] robot speed at the first person violation
   double person_violation_time{-1.0};  ///< [s] its time
   /// [m] smallest gap to anything while the robot's own motion closes it (v toward it)
@@ -162,5 +166,9 @@ LoopConditions random_conditions(std::uint64_t seed, int max_delay_periods, doub
 
 /// Tolerance on clearance violations used everywhere [m].
 inline constexpr double kClearanceTolerance = 1e-3;
+/// [m/s] a robot closing on a person slower than this counts as stopped (passive safety): the
+/// base's velocity loop settles to rest asymptotically, and a person walking into a robot
+/// that turns in place or has just stopped leaves it creeping at a few mm/s.
+inline constexpr double kStoppedSpeed = 0.02;
 
 }  // namespace safenav::controller::sim

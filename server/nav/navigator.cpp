@@ -8,6 +8,7 @@
 #include <span>
 
 #include "controller/controller.hpp"
+#include "controller/delay_estimator.hpp"
 #include "controller/obstacle_tracker.hpp"
 #include "controller/obstacles.hpp"
 #include "server/nav/route_progress.hpp"
@@ -67,9 +68,19 @@ constexpr double kControlFaultRearm = 2.0;
 
 struct Navigator::Impl {
   explicit Impl(const controller::ControllerParams& p)
-      : controller(p), tracker(controller::tracker_settings(p)) {}
+      : controller(p),
+        tracker(controller::tracker_settings(p)),
+        delay_estimator(delay_settings(p)) {}
+  static controller::DelayEstimatorSettings delay_settings(const controller::ControllerParams& p) {
+    controller::DelayEstimatorSettings s;
+    s.limits = p.limits();
+    s.rotation_radius = p.robot_radius;
+    return s;
+  }
   controller::Controller controller;
   controller::ObstacleTracker tracker;
+  /// Fits the actuation delay from the commands sent and the velocity the base reports.
+  controller::DelayEstimator delay_estimator;
   controller::RowBeams row_beams{};
   RouteProgress route;
   controller::ControlOutput last_output;
@@ -154,12 +165,19 @@ bool Navigator::mission_done() const {
   return true;
 }
 
+double Navigator::actuation_delay() const {
+  const controller::DelayEstimator::Estimate& e = impl_->delay_estimator.estimate();
+  const double configured = params_.controller.actuation_delay;
+  return e.valid ? std::max(configured, e.delay) : configured;
+}
+
 void Navigator::set_params(const ServerParams& params) {
   params_ = params;
   impl_->controller.set_params(params.controller);
   const controller::TrackerSettings tracking = controller::tracker_settings(params.controller);
   if (!(tracking == impl_->tracker.settings()))
     impl_->tracker = controller::ObstacleTracker(tracking);
+  impl_->delay_estimator = controller::DelayEstimator(Impl::delay_settings(params.controller));
 }
 
 void Navigator::halt(NavState state) {
@@ -356,6 +374,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
       have_last_pose_ = false;
     }
     pose_ = compose(map_from_odom_, base.odom_pose);
+    impl_->delay_estimator.measured(base.stamp, base.velocity);  // a repeated stamp is ignored
     if (base_lost_reported_) {
       emit(EventLevel::Info, t,
            fault_.empty() ? "base link restored" : "base link restored: press Resume to go on");
@@ -446,8 +465,12 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     // cycle, so the controller predicts over both; the obstacle rows are the scan's, from its
     // first beam's time stamp (the oldest, so the ego-motion compensation errs toward nearer
     // obstacles ahead).
-    in.command_delay = cp.actuation_delay + std::max(0.0, t - base.stamp);
+    // The configured actuation delay is a floor: the measured one (fitted from commanded vs
+    // reported velocity) can only raise it, and beyond max_actuation_delay the controller
+    // refuses to move (DelayExceeded).
+    in.command_delay = actuation_delay() + std::max(0.0, t - base.stamp);
     in.scan_age = std::max(0.0, base.stamp - scan->stamp);
+    in.scan_period = scan->scan_period;  // a 10 Hz laser's scans are older: the bound follows
     in.sent_commands = impl_->sent_commands();
     const bool turning = recovery.turning();
     if (turning) {
@@ -544,6 +567,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   }
   last_command_ = command;
   impl_->remember_sent(command);
+  impl_->delay_estimator.command_sent(t, command);
   if (out.status != controller::ControlStatus::Stuck) impl_->stuck_reported = false;
 
   // Mission bookkeeping for the report.
@@ -572,6 +596,8 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   f.V1 = out.V1;
   f.V2 = out.V2;
   f.min_clearance = out.min_clearance;
+  const controller::DelayEstimator::Estimate& delay = impl_->delay_estimator.estimate();
+  f.measured_delay = delay.valid ? delay.delay : NAN;
   f.z_safe = cp.z_safe;
   f.robot_radius = cp.robot_radius;
   f.obstacle_count = std::min(impl_->obstacles.size, kMaxTelemetryObstacles);

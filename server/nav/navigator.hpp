@@ -92,6 +92,9 @@ class Navigator {
  private:
   struct Impl;
   void emit(EventLevel level, double t, const char* fmt, ...);
+  /// [s] the actuation delay the controller is told: the configured one, or the measured one
+  /// when that is larger.
+  double actuation_delay() const;
   void start_goal(int index, double t);
   void finish_goal(GoalResult result, double t, const char* why);
   void request_plan(double t);

@@ -57,6 +57,7 @@ nlohmann::json state_message(const TelemetryFrame& f, bool with_scan) {
   m["control_status"] = f.control_status;
   m["V1"] = finite_or_null(f.V1);
   m["min_clearance"] = finite_or_null(f.min_clearance);
+  m["measured_delay"] = finite_or_null(f.measured_delay);
   m["z_safe"] = f.z_safe;
   m["robot_radius"] = f.robot_radius;
   nlohmann::json obstacles = nlohmann::json::array();

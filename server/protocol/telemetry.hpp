@@ -4,6 +4,7 @@
 // "state" message by the lws thread.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 
@@ -49,6 +50,9 @@ struct TelemetryFrame {
   double V1{0.0};
   double V2{0.0};  ///< steering CLF of the active mode (Foxglove and recordings; not in v1 state)
   double min_clearance{0.0};  ///< [m] +inf when no obstacle row
+  /// [s] actuation delay fitted on line from commanded vs reported velocity; NaN until the
+  /// commands have changed enough to measure it
+  double measured_delay{NAN};
   double z_safe{0.0};         ///< [m]
   double robot_radius{0.0};   ///< [m]
   int obstacle_count{0};

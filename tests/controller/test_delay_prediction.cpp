@@ -85,6 +85,51 @@ TEST(DelayPrediction, DelayOrScanAgeBeyondTheBoundRefusesToMove) {
   EXPECT_EQ(c.step(in).status, ControlStatus::Ok);
 }
 
+TEST(DelayPrediction, ScanAgeBoundFollowsTheLasersOwnScanPeriod) {
+  // A URG-04LX scans at 10 Hz: every scan it delivers is older than the 40 Hz bound (75 ms).
+  const ControllerParams p;
+  Controller c(p);
+  ControlInput in;
+  in.goal = {5, 0, 0};
+  in.scan_age = 0.17;  // delivered ~70 ms after its first beam, then up to one period later
+  EXPECT_EQ(c.step(in).status, ControlStatus::ScanTooOld);  // period unknown: 75 ms
+  in.scan_period = 0.1;
+  EXPECT_EQ(c.step(in).status, ControlStatus::Ok);
+  in.scan_age = p.max_scan_age_periods * 0.1;  // exactly the bound
+  EXPECT_EQ(c.step(in).status, ControlStatus::Ok);
+  in.scan_age = p.max_scan_age_periods * 0.1 + 0.01;
+  EXPECT_EQ(c.step(in).status, ControlStatus::ScanTooOld);
+  // A 40 Hz laser keeps the 75 ms bound (2 x 25 ms is less).
+  in.scan_period = 0.025;
+  in.scan_age = 0.07;
+  EXPECT_EQ(c.step(in).status, ControlStatus::Ok);
+  in.scan_age = 0.08;
+  EXPECT_EQ(c.step(in).status, ControlStatus::ScanTooOld);
+  in.scan_period = -0.1;  // nonsense is bad input
+  EXPECT_EQ(c.step(in).status, ControlStatus::InvalidInput);
+  in.scan_period = NAN;
+  EXPECT_EQ(c.step(in).status, ControlStatus::InvalidInput);
+}
+
+TEST(MonteCarlo, UrgAt100MsScansWithinTheBoundsNeverViolates) {
+  // The URG-04LX (682 beams, 240 deg, 5.6 m) scanning every 4 periods, each scan delivered up
+  // to 4 periods late (ages up to 175 ms), delay/lag/speed error within the bounds.
+  const std::uint64_t seed = 20261222;
+  for (int e = 0; e < 28; ++e) {
+    const auto kind = static_cast<sim::Scenario>(e % static_cast<int>(sim::Scenario::kCount));
+    sim::Episode ep = sim::scenario_episode(kind, seed + e);
+    ep.laser = sim::urg_04lx();
+    ep.loop = e % 2 ? sim::LoopConditions{4, 0.05, -0.1, 4, true}
+                    : sim::random_conditions(seed + e, 4, 0.05, 0.1, 4);
+    ep.loop.scan_period_periods = 4;
+    const sim::EpisodeResult r = sim::run_episode(ep);
+    EXPECT_FALSE(r.violated) << "seed " << seed + e << " " << sim::to_string(kind) << " "
+                             << r.min_clearance - r.z_reference;
+    EXPECT_EQ(r.refused_steps, 0) << "seed " << seed + e;  // it used to refuse every step
+    EXPECT_EQ(r.failed_steps, 0);
+  }
+}
+
 TEST(DelayPrediction, PredictedStateIsWhatTheQpIsBuiltOn) {
   // At rest with v = 0.8 m/s commands in flight for 100 ms, the controller must see the speed
   // the base will have when its command arrives, not the measured one.

@@ -34,6 +34,7 @@ add_executable(sim_tests
   sim_devices_test.cpp
   sim_ideal_golden_test.cpp
   sim_realism_test.cpp
+  delay_estimator_sim_test.cpp
   priority_inheritance_mutex_test.cpp
 )
 target_link_libraries(sim_tests PRIVATE safenav_hardware GTest::gtest_main GTest::gmock)
