@@ -15,10 +15,10 @@
 namespace safenav::controller {
 
 struct DelayEstimatorSettings {
-  UnicycleLimits limits{};        ///< the base's rate limits (its slew toward each command)
-  double max_delay{0.30};         ///< [s] largest candidate delay (the grid is 0 .. this)
-  double forgetting_time{10.0};   ///< [s] time constant of the error average
-  double rotation_radius{0.4};    ///< [m] yaw-rate errors count as this x omega (robot radius)
+  UnicycleLimits limits{};       ///< the base's rate limits (its slew toward each command)
+  double max_delay{0.30};        ///< [s] largest candidate delay (the grid is 0 .. this)
+  double forgetting_time{10.0};  ///< [s] time constant of the error average
+  double rotation_radius{0.4};   ///< [m] yaw-rate errors count as this x omega (robot radius)
   /// [(m/s)^2 s] the worst candidate must explain the data this much worse than the best
   /// before an estimate is reported: until then nothing has excited the delay.
   double min_discrimination{2e-4};

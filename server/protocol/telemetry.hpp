@@ -53,8 +53,8 @@ struct TelemetryFrame {
   /// [s] actuation delay fitted on line from commanded vs reported velocity; NaN until the
   /// commands have changed enough to measure it
   double measured_delay{NAN};
-  double z_safe{0.0};         ///< [m]
-  double robot_radius{0.0};   ///< [m]
+  double z_safe{0.0};        ///< [m]
+  double robot_radius{0.0};  ///< [m]
   int obstacle_count{0};
   std::array<ObstacleRow, kMaxTelemetryObstacles> obstacles{};
   std::uint64_t scan_seq{0};  ///< 0 = no scan yet

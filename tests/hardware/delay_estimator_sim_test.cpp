@@ -8,8 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 #include <random>
+#include <stdexcept>
 
 #include "controller/controller.hpp"
 #include "controller/delay_estimator.hpp"
