@@ -38,6 +38,7 @@ DelayEstimator::DelayEstimator(const DelayEstimatorSettings& settings) : setting
   positive("forgetting_time", settings.forgetting_time);
   positive("rotation_radius", settings.rotation_radius);
   positive("min_discrimination", settings.min_discrimination);
+  positive("min_response", settings.min_response);
   positive("limits.max_linear_acceleration", settings.limits.max_linear_acceleration);
   positive("limits.max_angular_acceleration", settings.limits.max_angular_acceleration);
 }
@@ -47,6 +48,8 @@ void DelayEstimator::reset() {
   sent_head_ = 0;
   started_ = false;
   weight_ = 0.0;
+  response_ = 0.0;
+  last_measured_ = {};
   estimate_ = {};
   for (Model& m : models_) m = {};
 }
@@ -81,6 +84,7 @@ void DelayEstimator::measured(double stamp, const Twist2& velocity) {
     for (Model& m : models_) m.velocity = velocity;
     started_ = true;
     last_stamp_ = stamp;
+    last_measured_ = velocity;
     return;
   }
   const double dt = stamp - last_stamp_;
@@ -116,6 +120,9 @@ void DelayEstimator::measured(double stamp, const Twist2& velocity) {
     }
   }
   weight_ = forget * weight_ + dt;
+  response_ = forget * response_ + std::abs(velocity.v - last_measured_.v) +
+              R * std::abs(velocity.omega - last_measured_.omega);
+  last_measured_ = velocity;
   last_stamp_ = stamp;
   refit();
 }
@@ -131,6 +138,7 @@ void DelayEstimator::refit() {
   const double best_error = models_[static_cast<std::size_t>(best)].error;
   // Until the commands have changed enough to tell the delays apart, hold what was found.
   if (worst - best_error < settings_.min_discrimination) return;
+  if (response_ < settings_.min_response) return;
   const int i = best / kLags;
   const int j = best % kLags;
   double delay = delay_candidate(settings_, i);

@@ -22,6 +22,10 @@ struct DelayEstimatorSettings {
   /// [(m/s)^2 s] the worst candidate must explain the data this much worse than the best
   /// before an estimate is reported: until then nothing has excited the delay.
   double min_discrimination{2e-4};
+  /// [m/s] ... and the measured velocity itself must have changed this much (forgotten sum of
+  /// |dv| + radius |d omega|): a base that does not answer at all says nothing about its delay
+  /// (the navigator's stall recovery is for that robot), it must not be read as "very late".
+  double min_response{0.05};
 };
 
 class DelayEstimator {
@@ -67,7 +71,9 @@ class DelayEstimator {
   int sent_head_{0};
   int sent_count_{0};
   std::array<Model, kDelays * kLags> models_{};
-  double weight_{0.0};  ///< forgotten sum of the error weights (for the rms)
+  double weight_{0.0};    ///< forgotten sum of the error weights (for the rms)
+  double response_{0.0};  ///< [m/s] forgotten sum of the measured velocity's changes
+  Twist2 last_measured_{};
   bool started_{false};
   double last_stamp_{0.0};
   Estimate estimate_{};

@@ -95,6 +95,18 @@ TEST(DelayEstimator, AMeasuredDelayBeyondTheBoundMakesTheControllerRefuse) {
   EXPECT_EQ(c.step(in).status, controller::ControlStatus::Ok);
 }
 
+TEST(DelayEstimator, ABaseThatDoesNotAnswerIsNotReadAsLate) {
+  // Commands change, the reported velocity never does (a stalled or disconnected drive): no
+  // estimate, so the configured delay stays in use and the stall recovery takes over.
+  controller::DelayEstimator e(controller::DelayEstimatorSettings{});
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * kPeriod;
+    e.measured(t, {0.0, 0.0});
+    e.command_sent(t, {k % 80 < 40 ? 0.5 : 0.0, 0.0});
+  }
+  EXPECT_FALSE(e.estimate().valid);
+}
+
 TEST(DelayEstimator, IgnoresNonFiniteAndBackwardInput) {
   controller::DelayEstimator e(controller::DelayEstimatorSettings{});
   e.measured(0.0, {0.0, 0.0});
