@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "controller/controller.hpp"
+#include "controller/delay_estimator.hpp"
 #include "controller/obstacle_tracker.hpp"
 #include "controller/obstacles.hpp"
 
@@ -188,5 +189,22 @@ void BM_ControllerStepTracked(benchmark::State& state) {
 BENCHMARK(BM_ControllerStepTracked)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+// The navigator's on-line delay measurement (controller/delay_estimator.hpp): one control
+// cycle = one odometry measurement + one command, the commands changing every 40 cycles.
+static void BM_DelayEstimatorCycle(benchmark::State& state) {
+  safenav::controller::DelayEstimator estimator(safenav::controller::DelayEstimatorSettings{});
+  double t = 0.0;
+  int k = 0;
+  for (auto _ : state) {
+    const double v = (k / 40) % 2 == 0 ? 0.5 : 0.1;
+    estimator.measured(t, {0.9 * v, 0.0});
+    estimator.command_sent(t, {v, 0.2});
+    benchmark::DoNotOptimize(estimator.estimate());
+    t += 0.025;
+    ++k;
+  }
+}
+BENCHMARK(BM_DelayEstimatorCycle)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
