@@ -4,6 +4,7 @@
 // "state" message by the lws thread.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 
@@ -59,8 +60,11 @@ struct TelemetryFrame {
   double V1{0.0};
   double V2{0.0};  ///< steering CLF of the active mode (Foxglove and recordings; not in v1 state)
   double min_clearance{0.0};  ///< [m] +inf when no obstacle row
-  double z_safe{0.0};         ///< [m]
-  double robot_radius{0.0};   ///< [m]
+  /// [s] actuation delay fitted on line from commanded vs reported velocity; NaN until the
+  /// commands have changed enough to measure it
+  double measured_delay{NAN};
+  double z_safe{0.0};        ///< [m]
+  double robot_radius{0.0};  ///< [m]
   int obstacle_count{0};
   std::array<ObstacleRow, kMaxTelemetryObstacles> obstacles{};
   int track_count{0};  ///< confirmed tracks (the first kMaxTelemetryTracks)
