@@ -68,6 +68,10 @@ class MonteCarloLocalizer {
   /// first scan since initialisation or moved update_min_d / turned update_min_a since the last
   /// update. Lets a caller skip preparing a scan that would not be used.
   bool wants_update(const Pose2& odom_pose) const;
+  /// Uses the next scan whatever the motion (nav2's request_nomotion_update): lets a robot held
+  /// still while its pose is not trusted keep weighing its particles (and drawing recovery
+  /// particles) until it re-converges. No effect before the first set_pose / global spread.
+  void request_update() { force_update_ = estimate_.valid; }
   /// Motion update from the odometry of the previous update to `odom_pose`, then the sensor
   /// update with `scan` (taken at `odom_pose`), then resampling when due. Returns false (and
   /// changes nothing) if !wants_update(odom_pose). A scan without usable beams, or with a

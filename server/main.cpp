@@ -66,6 +66,11 @@ int main(int argc, char** argv) {
                  "--realtime)");
   app.add_option("--initial-pose", initial_pose, "X Y YAW: start pose in the map [m m rad]")
       ->expected(3);
+  std::string localization;
+  app.add_option("--localization", localization,
+                 "on | off: laser localization on the map (default on); off = odometry from "
+                 "the initial pose")
+      ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--param", params, "NAME=VALUE parameter override (repeatable), e.g. z_safe=0.4");
   app.add_option("--log-level", log_level, "debug | info | warn | error");
   app.add_option("--tokens", tokens_file,
@@ -128,6 +133,7 @@ int main(int argc, char** argv) {
     if (initial_pose.size() == 3) {
       rc.initial_pose = safenav::Pose2{initial_pose[0], initial_pose[1], initial_pose[2]};
     }
+    if (!localization.empty()) rc.localization = localization == "on";
     apply_param_overrides(params, &rc.params);
     if (!tokens_file.empty()) nc.security.tokens_file = tokens_file;
     if (tls_cert.empty() != tls_key.empty()) {

@@ -71,6 +71,12 @@ void SimulatedWorld::set_pose(const Pose2& pose) {
   check_collision();
 }
 
+void SimulatedWorld::kidnap(const Pose2& pose) {
+  const Pose2 odometry = odometry_.pose();
+  set_pose(pose);
+  odometry_.reset(odometry);
+}
+
 void SimulatedWorld::set_map(const maps::OccupancyMap& map, const Pose2& pose) {
   if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw)) {
     throw std::invalid_argument("set_map: pose must be finite");

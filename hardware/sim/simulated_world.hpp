@@ -43,6 +43,9 @@ class SimulatedWorld {
   void set_command(const Twist2& cmd);
   /// Places the robot (map frame), at rest; resets odometry to the same pose; clears collisions.
   void set_pose(const Pose2& pose);
+  /// Carries the robot to `pose` without its odometry noticing (a kidnapped robot: the wheel
+  /// odometry keeps counting from where it was). Throws std::invalid_argument if not finite.
+  void kidnap(const Pose2& pose);
   /// Replaces the static world by `map` (which must outlive the world; the old one may go once
   /// this returns) and places the robot at `pose` as set_pose() does: the laser and the
   /// collision check see the new map from now on. People keep their positions.

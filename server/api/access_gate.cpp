@@ -35,6 +35,12 @@ json requested_value(const Command& cmd) {
     case Op::Goal:
     case Op::SetInitialPose:
       return pose_json(cmd.pose);
+    case Op::SetPoseEstimate: {
+      json v = pose_json(cmd.pose);
+      if (std::isfinite(cmd.sigma_xy)) v["sigma_xy"] = cmd.sigma_xy;
+      if (std::isfinite(cmd.sigma_yaw)) v["sigma_yaw"] = cmd.sigma_yaw;
+      return v;
+    }
     case Op::Mission: {
       json goals = json::array();
       for (const Pose2& g : cmd.goals) goals.push_back(pose_json(g));
@@ -98,6 +104,10 @@ security::Operation operation_of(Op op) {
       return Operation::load_map;
     case Op::SetInitialPose:
       return Operation::set_initial_pose;
+    case Op::SetPoseEstimate:
+      return Operation::set_pose_estimate;
+    case Op::GlobalLocalization:
+      return Operation::global_localization;
     case Op::Auth:
       return Operation::auth;
     case Op::LeaseAcquire:

@@ -66,6 +66,12 @@ bool command_for(std::string_view route, const json& body, json* message) {
   } else if (route == "/mission") {
     *message = body;
     (*message)["op"] = "mission";
+  } else if (route == "/pose_estimate") {
+    *message = body.is_object() ? body : json::object();
+    (*message)["op"] = "set_pose_estimate";
+  } else if (route == "/global_localization") {
+    *message = body.is_null() ? json::object() : body;
+    (*message)["op"] = "global_localization";
   } else if (route == "/params") {
     *message = {{"op", "set_params"}, {"values", body}};
   } else if (route == "/cancel" || route == "/pause" || route == "/resume" || route == "/release" ||

@@ -15,6 +15,8 @@
 #include "hardware/sim/simulated_world.hpp"
 #include "maps/clearance_map.hpp"
 #include "maps/roadmap_planner.hpp"
+#include "server/nav/inline_localization.hpp"
+#include "server/nav/localization_link.hpp"
 #include "server/nav/navigator.hpp"
 #include "server/nav/planner_worker.hpp"
 #include "server/recording/foxglove_encode.hpp"
@@ -218,6 +220,10 @@ nlohmann::json to_json(const MissionReport& r) {
                      {"perceived_violations", g.perceived_violations},
                      {"min_map_clearance_m", finite_or_null(g.min_map_clearance_m)},
                      {"recoveries", g.recoveries},
+                     {"pose_error_rms_m", finite_or_null(g.pose_error_rms_m)},
+                     {"pose_error_max_m", finite_or_null(g.pose_error_max_m)},
+                     {"heading_error_rms_deg",
+                      finite_or_null(g.heading_error_rms_rad * 180.0 / 3.14159265358979323846)},
                      {"message", g.message}});
   }
   return {{"ok", r.ok},
@@ -230,6 +236,7 @@ nlohmann::json to_json(const MissionReport& r) {
           {"speedup_cpu", r.cpu_time_s > 0 ? r.sim_time_s / r.cpu_time_s : 0.0},
           {"collision", r.collision},
           {"message", r.message},
+          {"localization", r.localization},
           {"events", r.events}};
 }
 
@@ -256,7 +263,8 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   const auto field =
       options.clearance ? options.clearance : std::make_shared<const maps::ClearanceMap>(map);
   const maps::ClearanceMap& clearance = *field;
-  world.set_pose(mission.initial_pose.value_or(most_open_pose(clearance)));
+  const Pose2 start = mission.initial_pose.value_or(most_open_pose(clearance));
+  world.set_pose(start);
 
   std::shared_ptr<const maps::RoadmapPlanner> planner =
       options.planner ? options.planner
@@ -267,6 +275,26 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   if (std::isfinite(options.carrot_lookahead))
     nav_config.carrot_lookahead = options.carrot_lookahead;
   Navigator nav(params, nav_config);
+  // Localization in the loop: the filter on this map, started from the mission's start pose.
+  std::unique_ptr<InlineLocalization> localizer;
+  std::unique_ptr<LocalizationLink> link;
+  if (options.localization) {
+    localizer =
+        std::make_unique<InlineLocalization>(localization::LocalizationParams{}, options.seed);
+    localizer->core().set_map(
+        std::shared_ptr<const maps::OccupancyMap>(&map, [](const maps::OccupancyMap*) {}));
+    const auto& lp = localizer->params();
+    localizer->core().set_pose(start, world.base_state().odom_pose, lp.initial_sigma_xy,
+                               lp.initial_sigma_yaw);
+    link = std::make_unique<LocalizationLink>(*localizer, options.laser_mount);
+    report.localization = "on";
+  } else if (options.initial_pose_error.x != 0.0 || options.initial_pose_error.y != 0.0 ||
+             options.initial_pose_error.yaw != 0.0) {
+    NavCommand wrong;
+    wrong.op = NavOp::SetInitialPose;
+    wrong.pose = compose(start, options.initial_pose_error);
+    nav.handle(wrong, 0.0);
+  }
   auto frame = std::make_unique<TelemetryFrame>();
   auto outcome = std::make_unique<PlanOutcome>();
 
@@ -292,7 +320,10 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     world.advance(dt);
     t += dt;
     const auto& scan = world.latest_scan();
-    const Twist2 cmd = nav.step(t, world.base_state(), scan ? &*scan : nullptr, frame.get());
+    const hardware::BaseState base = world.base_state();
+    if (link) nav.set_localization(link->cycle(t, base, scan ? &*scan : nullptr), t);
+    const Twist2 cmd = nav.step(t, base, scan ? &*scan : nullptr, frame.get());
+    if (link) link->fill(frame.get());
     world.set_command(cmd);
     PlanRequest request;
     if (nav.take_plan_request(&request)) {
@@ -319,6 +350,7 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     }
     if (rec != nullptr) rec->record_frame(*frame, stamp());
     last_command = cmd;
+    if (options.on_cycle) options.on_cycle(t, world);
   };
 
   // A few cycles first, so the Navigator has a pose and a scan before the first goal.
@@ -372,9 +404,22 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     g.goal = step.goal;
     g.min_map_clearance_m = INFINITY;
     g.min_clearance_m = INFINITY;
-    const double start = t;
-    while (!nav.mission_done() && t - start < step.timeout && t < mission.timeout) {
+    const double t_goal = t;
+    double error_sq = 0.0, heading_sq = 0.0, error_max = 0.0;
+    int error_samples = 0;
+    while (!nav.mission_done() && t - t_goal < step.timeout && t < mission.timeout) {
       cycle();
+      {
+        // Where the Navigator believes the robot is, against the truth.
+        const Pose2 est = nav.pose();
+        const Pose2 truth = world.true_pose();
+        const double e = std::hypot(est.x - truth.x, est.y - truth.y);
+        const double h = wrap_angle(est.yaw - truth.yaw);
+        error_sq += e * e;
+        heading_sq += h * h;
+        error_max = std::max(error_max, e);
+        ++error_samples;
+      }
       // The safety figure is the truth, not what the laser saw: the simulator's disc at its
       // true pose against the map and the true people (they move within one cycle).
       const Pose2 p = world.true_pose();
@@ -401,7 +446,12 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
       }
     }
     const GoalRecord& rec = nav.goal_records()[0];
-    g.time_s = t - start;
+    g.time_s = t - t_goal;
+    if (error_samples > 0) {
+      g.pose_error_rms_m = std::sqrt(error_sq / error_samples);
+      g.pose_error_max_m = error_max;
+      g.heading_error_rms_rad = std::sqrt(heading_sq / error_samples);
+    }
     g.path_length_m = rec.path_length;
     g.perceived_min_clearance_m = rec.min_clearance;
     g.perceived_violations = rec.violations;

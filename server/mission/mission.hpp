@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -17,6 +18,9 @@
 
 namespace safenav::recording {
 class Recorder;
+}
+namespace safenav::hardware::sim {
+class SimulatedWorld;
 }
 namespace safenav::maps {
 class ClearanceMap;
@@ -68,6 +72,11 @@ struct GoalReport {
   int perceived_violations{0};            ///< cycles with the perceived clearance < z_safe - 1 mm
   double min_map_clearance_m{0.0};        ///< [m] true disc to the map only (offline; NaN live)
   int recoveries{0};  ///< stall recoveries (re-plan + turn in place) while active
+  /// [m], [rad] Offline: the Navigator's map pose against the true pose while active, RMS and
+  /// max (the localization error, or odometry's without localization). NaN live.
+  double pose_error_rms_m{NAN};
+  double pose_error_max_m{NAN};
+  double heading_error_rms_rad{NAN};
   std::string message;
 };
 
@@ -116,6 +125,7 @@ struct MissionReport {
   std::string collision;   ///< empty if none
   std::string message;
   std::vector<std::string> events;  ///< offline: the Navigator's events, "t=12.3 s warn: ..."
+  std::string localization{"off"};  ///< offline: "on" (laser localization in the loop) | "off"
   OfflineTrace trace;               ///< empty unless OfflineOptions::record_trace
 };
 
@@ -144,6 +154,16 @@ struct OfflineOptions {
   std::shared_ptr<const maps::RoadmapPlanner> planner;
   /// [m] NavigatorConfig::carrot_lookahead; NaN: the Navigator's default.
   double carrot_lookahead{NAN};
+  /// Laser localization in the loop (the filter run synchronously each cycle, seeded with
+  /// `seed`): the Navigator drives on its map<-odom, and the mission's initial_pose (or the
+  /// most open point) is its initial estimate with the default spread. false: odometry from
+  /// the true start (drifting on the realistic base).
+  bool localization{false};
+  /// Without localization: the Navigator's initial map pose is the true start composed with
+  /// this (map<-odom wrong by it). Identity: the true start. Tests drive on a wrong pose with it.
+  Pose2 initial_pose_error{};
+  /// Called after every cycle with the simulated time [s] and the world (tests: a kidnap).
+  std::function<void(double, hardware::sim::SimulatedWorld&)> on_cycle;
 };
 
 /// Runs the mission on `map` in simulated time.

@@ -80,6 +80,8 @@ class LiveRun {
   void on_event(const json& e);
   /// Sends {op, id, fields...}; waits for its ack/error. nullopt: link lost or no reply.
   std::optional<json> request(json message);
+  /// Sends the mission's initial_pose as set_pose_estimate (nothing without one).
+  bool set_initial_estimate(const Mission& mission);
   bool connection_lost() const { return closed_; }
   void end(MissionEnd end, std::string message) {
     if (report_.end != MissionEnd::Completed) return;  // the first reason stands
@@ -372,9 +374,30 @@ void LiveRun::run_goal(const MissionStep& step, double mission_deadline) {
          estop_ ? report_.message : why);
 }
 
+bool LiveRun::set_initial_estimate(const Mission& mission) {
+  // The mission's initial_pose tells the server's localization where the robot is (its goals
+  // then wait until the estimate is trusted: docs/localization.md).
+  if (!mission.initial_pose) return true;
+  const auto reply =
+      request({{"op", protocol::op::kSetPoseEstimate}, {"pose", pose_json(*mission.initial_pose)}});
+  if (!reply) {
+    if (closed_) {
+      lost();
+    } else {
+      end(MissionEnd::ConnectionLost, "no reply to set_pose_estimate");
+    }
+    return false;
+  }
+  if (string_at(*reply, "type") != protocol::type::kAck) {
+    end(MissionEnd::Refused, "initial_pose: set_pose_estimate refused: " + refusal(*reply));
+    return false;
+  }
+  return true;
+}
+
 MissionReport LiveRun::run(const Mission& mission) {
   t0_ = Clock::now();
-  if (hello_and_setup() && wait_roadmap()) {
+  if (hello_and_setup() && wait_roadmap() && set_initial_estimate(mission)) {
     const double deadline = seconds_since(t0_) + mission.timeout;
     for (const MissionStep& step : mission.steps) {
       if (!healthy()) break;

@@ -19,9 +19,9 @@ struct LiveOptions {
   double rate_hz{50.0};           ///< [Hz] state subscription (the loop publishes at 40 Hz)
 };
 
-/// Runs `mission` through `link` (connected, nothing received yet). Mission::initial_pose and
-/// Mission::map are offline-only and ignored here. Never throws for what the server does: the
-/// outcome is MissionReport::end and the per-goal rows.
+/// Runs `mission` through `link` (connected, nothing received yet). Mission::initial_pose is
+/// sent as set_pose_estimate before the first step; Mission::map is offline-only and ignored. Never
+/// throws for what the server does: the outcome is MissionReport::end and the per-goal rows.
 MissionReport run_live(const Mission& mission, ApiLink& link, const LiveOptions& options);
 
 }  // namespace safenav::server

@@ -42,8 +42,8 @@ void write_trace(const OfflineTrace& trace, const std::string& file) {
 }
 
 MissionReport run_offline_file(const Mission& mission, const std::string& map, unsigned seed,
-                               const std::string& laser_model, bool ideal_sim, bool trace,
-                               const std::vector<std::string>& params,
+                               const std::string& laser_model, bool ideal_sim, bool localization,
+                               bool trace, const std::vector<std::string>& params,
                                safenav::recording::Recorder* recorder, nlohmann::json* extra) {
   const std::filesystem::path map_path = !map.empty() ? std::filesystem::path(map)
                                          : mission.map.has_value()
@@ -55,12 +55,14 @@ MissionReport run_offline_file(const Mission& mission, const std::string& map, u
   options.laser_model = laser_model;
   options.record_trace = trace;
   options.ideal_sim = ideal_sim;
+  options.localization = localization;
   options.recorder = recorder;
   options.record_epoch_ns = safenav::recording::unix_now_ns();
   apply_param_overrides(params, &options.params);
   (*extra)["mode"] = "offline";
   (*extra)["map"] = map_path.string();
   (*extra)["sim"] = ideal_sim ? "ideal" : "realistic";
+  (*extra)["localization"] = localization ? "on" : "off";
   return run_offline(mission, occupancy, options);
 }
 
@@ -69,9 +71,9 @@ MissionReport run_server(const Mission& mission, const std::string& url, const s
   const ApiEndpoint endpoint = parse_endpoint(url);  // throws invalid_argument: exit 2
   (*extra)["mode"] = "live";
   (*extra)["server"] = endpoint.url();
-  if (mission.initial_pose || mission.map) {
-    std::cerr << "safenav-mission: note: initial_pose and map are offline settings; the live "
-                 "server keeps its own map and robot pose\n";
+  if (mission.map) {
+    std::cerr << "safenav-mission: note: map is an offline setting; the live server keeps its "
+                 "own map (initial_pose is sent as set_pose_estimate)\n";
   }
   std::unique_ptr<ApiClient> client;
   try {
@@ -135,6 +137,12 @@ int main(int argc, char** argv) {
   app.add_option("--param", params, "NAME=VALUE parameter override (offline, repeatable)")
       ->excludes(server_opt);
   app.add_option("--seed", seed, "roadmap and simulator seed (offline)")->excludes(server_opt);
+  std::string localization = "off";
+  app.add_option("--localization", localization,
+                 "on | off (offline, default off): laser localization in the loop; the "
+                 "mission's initial_pose is then its initial estimate")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->excludes(server_opt);
   bool ideal_sim = false;
   app.add_flag("--ideal-sim", ideal_sim,
                "offline: an ideal base and laser (no delay, exact odometry, instantaneous scans) "
@@ -163,8 +171,8 @@ int main(int argc, char** argv) {
       recorder = std::make_unique<safenav::recording::Recorder>(rcfg);
     }
     const MissionReport report =
-        offline ? run_offline_file(mission, map, seed, laser_model, ideal_sim, !trace_file.empty(),
-                                   params, recorder.get(), &extra)
+        offline ? run_offline_file(mission, map, seed, laser_model, ideal_sim, localization == "on",
+                                   !trace_file.empty(), params, recorder.get(), &extra)
                 : run_server(mission, server, token, client_options, &extra);
     if (recorder) {
       recorder->stop();

@@ -127,7 +127,11 @@ void ControlLoop::cycle(double t) {
   const hardware::BaseState base = base_.state();
   // Copied into a buffer the loop owns: no allocation per cycle.
   const bool have_scan = laser_.copy_latest_scan(&scan_);
+  if (localization_) {
+    navigator_.set_localization(localization_->cycle(t, base, have_scan ? &scan_ : nullptr), t);
+  }
   const Twist2 command = navigator_.step(t, base, have_scan ? &scan_ : nullptr, frame_.get());
+  if (localization_) localization_->fill(frame_.get());
   base_.command(command);
   nav_state_.store(navigator_.state());
 

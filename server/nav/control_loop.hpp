@@ -13,6 +13,8 @@
 
 #include "hardware/mobile_base.hpp"
 #include "hardware/range_scanner.hpp"
+#include "server/nav/localization_link.hpp"
+#include "server/nav/localization_port.hpp"
 #include "server/nav/mailbox.hpp"
 #include "server/nav/nav_types.hpp"
 #include "server/nav/navigator.hpp"
@@ -56,6 +58,13 @@ class ControlLoop {
   bool take_event(NavEvent* out) { return events_.pop(out); }
   /// Set before start(): called once per cycle after publishing (must not block).
   void set_wake(std::function<void()> wake) { wake_ = std::move(wake); }
+  /// Set before start(): each cycle hands scans to `port` and steers the Navigator by its
+  /// estimate (LocalizationLink). Not set: odometry from the initial pose. `port` must outlive
+  /// the loop.
+  void set_localization(LocalizationPort* port, const Pose2& laser_mount,
+                        LocalizationGuardConfig config = {}) {
+    localization_ = port ? std::make_unique<LocalizationLink>(*port, laser_mount, config) : nullptr;
+  }
   /// Set before start(): the control thread applies it to itself first thing (realtime.hpp).
   void set_realtime(const RealtimeConfig& config) { realtime_ = config; }
   /// Any thread: what the OS granted the control thread; "" until the thread has started.
@@ -90,6 +99,7 @@ class ControlLoop {
   // Control thread only.
   std::unique_ptr<TelemetryFrame> frame_{std::make_unique<TelemetryFrame>()};
   hardware::LaserScan scan_;  ///< the newest scan, copied into this buffer (reserved once)
+  std::unique_ptr<LocalizationLink> localization_;  ///< null: odometry only
   std::unique_ptr<ServerParams> params_copy_{std::make_unique<ServerParams>()};
   std::uint64_t params_seen_{0};
   std::uint64_t roadmap_seen_{0};

@@ -1,8 +1,8 @@
 #pragma once
 // What the control loop sees of the localization thread (server/runtime/localization_worker
 // implements it): hand a scan over and read the newest estimate, both without waiting. Here in
-// nav, because the ControlLoop may not include server/runtime. Not yet used by the ControlLoop
-// (docs/localization.md "Open").
+// nav, because the ControlLoop may not include server/runtime. The offline mission runner and
+// the tests use InlineLocalization (same contract, run synchronously).
 
 #include <array>
 #include <cmath>
@@ -28,6 +28,9 @@ struct LocalizationInput {
   double range_max{0.0};        ///< [m]
   Pose2 laser_mount;            ///< laser in base_link
   int beams{0};                 ///< used entries of `ranges` (excess beams are cut)
+  /// Use this scan even without motion (MonteCarloLocalizer::request_update): the loop asks for
+  /// it now and then while the pose is not trusted and the robot stands still.
+  bool stationary{false};
   std::array<float, kMaxLocalizationBeams> ranges{};
 };
 
@@ -39,7 +42,10 @@ struct LocalizationOutput {
   bool has_map{false};
   double last_update_cpu_s{0.0};  ///< [s] thread CPU time of the last update
   std::uint64_t inputs_used{0};   ///< inputs that ran the filter
-  std::uint64_t sequence{0};      ///< increments with every publication
+  /// Counts set_map / set_pose / global_localization: a change means the estimate was started
+  /// afresh (a jump from it is no sign of being lost).
+  std::uint64_t resets{0};
+  std::uint64_t sequence{0};  ///< increments with every publication
 };
 
 /// True if the filter would use a scan taken at `odom`, judged from the last output read.

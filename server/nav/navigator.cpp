@@ -249,6 +249,12 @@ void Navigator::handle(const NavCommand& cmd, double t) {
       cmd.op == NavOp::Cancel) {
     fault_.assign("");
   }
+  // A new goal or a cancel ends a localization pause too (set_localization pauses a new goal
+  // again while the pose is not trusted).
+  if (cmd.op != NavOp::Resume && cmd.op != NavOp::Pause && cmd.op != NavOp::MapChanged &&
+      cmd.op != NavOp::SetInitialPose) {
+    localization_paused_ = false;
+  }
   switch (cmd.op) {
     case NavOp::Goal:
     case NavOp::Mission: {
@@ -282,6 +288,13 @@ void Navigator::handle(const NavCommand& cmd, double t) {
       }
       return;
     case NavOp::Resume:
+      if (state_ == NavState::Paused && localization_paused_) {
+        emit(EventLevel::Warn, t,
+             "resume refused: localization %s (%s): navigation resumes by itself once the pose "
+             "is trusted",
+             to_string(localization_.state), localization_.reason.c_str());
+        return;
+      }
       if (state_ == NavState::Paused) {
         impl_->route.hold(pose_, t);
         state_ = awaited_plan_ != 0         ? NavState::Planning
@@ -337,6 +350,46 @@ void Navigator::on_plan_outcome(const PlanOutcome& outcome, double t) {
     impl_->recovery.route_ready(impl_->route, pose_, t);
   }
   if (state_ == NavState::Planning) state_ = NavState::Driving;
+}
+
+void Navigator::set_localization(const LocalizationVerdict& verdict, double t) {
+  const LocalizationState before = localization_.state;
+  localization_ = verdict;
+  if (verdict.state == LocalizationState::Off) return;
+  if (verdict.has_estimate) map_from_odom_ = verdict.map_to_odom;  // pose_ follows in step()
+  const bool trusted = verdict.state == LocalizationState::Ok;
+  const bool navigating = state_ == NavState::Driving || state_ == NavState::Planning;
+  if (!trusted && navigating && !estop_) {
+    // Never drive a route on a pose it does not trust: hold here (the barriers keep working,
+    // they read the laser), and pick up again once the pose is trusted.
+    state_ = NavState::Paused;
+    localization_paused_ = true;
+    if (verdict.state == LocalizationState::Lost) {
+      emit(EventLevel::Error, t,
+           "localization lost: %s: navigation paused until it re-converges (set a pose estimate "
+           "or start global localization to help)",
+           verdict.reason.c_str());
+    } else {
+      emit(EventLevel::Info, t, "localization %s (%s): navigation waits for a trusted pose",
+           to_string(verdict.state), verdict.reason.c_str());
+    }
+  } else if (verdict.state == LocalizationState::Lost && before != LocalizationState::Lost) {
+    emit(EventLevel::Error, t, "localization lost: %s", verdict.reason.c_str());
+  }
+  if (trusted && before != LocalizationState::Ok && before != LocalizationState::Off) {
+    if (localization_paused_ && state_ == NavState::Paused) {
+      localization_paused_ = false;
+      impl_->recovery.reset();
+      impl_->controller.reset();
+      state_ = NavState::Planning;
+      request_plan(t);  // the route was planned from a pose that was not trusted
+      emit(EventLevel::Info, t,
+           "localization trusted again (confidence ok): re-planning from the localized pose "
+           "and resuming");
+    } else {
+      emit(EventLevel::Info, t, "localization trusted");
+    }
+  }
 }
 
 Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware::LaserScan* scan,
@@ -541,6 +594,11 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     }
   } else if (state_ == NavState::Paused) {
     impl_->route.hold(pose_, t);
+  }
+  if (localization_.degraded && state_ == NavState::Driving) {
+    // Trusted but below par: slower. Only |v| shrinks, so every barrier that held still holds
+    // (a disc's distance to a point changes at a rate proportional to v).
+    command.v = std::clamp(command.v, -localization_.degraded_speed, localization_.degraded_speed);
   }
   last_command_ = command;
   impl_->remember_sent(command);

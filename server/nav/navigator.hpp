@@ -14,6 +14,7 @@
 #include "controller/pose.hpp"
 #include "hardware/mobile_base.hpp"
 #include "hardware/range_scanner.hpp"
+#include "server/nav/localization_guard.hpp"
 #include "server/nav/nav_types.hpp"
 #include "server/nav/route_progress.hpp"
 #include "server/params/server_params.hpp"
@@ -73,6 +74,11 @@ class Navigator {
   bool take_plan_request(PlanRequest* out);
   /// The answer to a plan request; outcomes for superseded requests are ignored.
   void on_plan_outcome(const PlanOutcome& outcome, double t);
+
+  /// Localization's verdict, each cycle before step() (never called: odometry only). The map
+  /// pose becomes map_to_odom * odometry; a pose not trusted pauses navigation until it is
+  /// again (then re-plans from it); degraded caps the speed. Barriers never use it.
+  void set_localization(const LocalizationVerdict& verdict, double t);
 
   /// The oldest undelivered event (a bounded ring: the oldest are dropped on overflow).
   bool take_event(NavEvent* out);
@@ -134,6 +140,9 @@ class Navigator {
   bool base_lost_reported_{false};
   FixedText fault_;           ///< device fault that paused navigation; cleared by the next command
   double fault_since_{-1.0};  ///< [s] start of the current device fault (< 0: none)
+
+  LocalizationVerdict localization_;  ///< the last set_localization() (Off: never called)
+  bool localization_paused_{false};   ///< navigation paused because the pose is not trusted
 };
 
 }  // namespace safenav::server

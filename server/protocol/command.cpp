@@ -40,6 +40,8 @@ constexpr OpName kOps[] = {
     {protocol::op::kLeaseAccept, Op::LeaseAccept},
     {protocol::op::kLeaseDecline, Op::LeaseDecline},
     {protocol::op::kLeaseRequest, Op::LeaseRequest},
+    {protocol::op::kSetPoseEstimate, Op::SetPoseEstimate},
+    {protocol::op::kGlobalLocalization, Op::GlobalLocalization},
 };
 
 CommandError error(ErrorCode code, std::string message, const json& id = nullptr,
@@ -261,6 +263,30 @@ ParseResult parse_command_json(const json& message) {
       if (!parse_pose(*it, "pose", &cmd.pose, &why)) return invalid(why);
       break;
     }
+    case Op::SetPoseEstimate: {
+      if (!check_keys({"pose", "sigma_xy", "sigma_yaw"})) {
+        return invalid("unknown field '" + shorten(bad) + "'");
+      }
+      const auto it = message.find("pose");
+      if (it == message.end()) return invalid("pose is missing");
+      if (!parse_pose(*it, "pose", &cmd.pose, &why)) return invalid(why);
+      const struct {
+        const char* name;
+        double* out;
+        double max;
+        const char* unit;
+      } sigmas[] = {{"sigma_xy", &cmd.sigma_xy, protocol::kMaxPoseSigmaXy, "m"},
+                    {"sigma_yaw", &cmd.sigma_yaw, protocol::kMaxPoseSigmaYaw, "rad"}};
+      for (const auto& s : sigmas) {
+        if (!message.contains(s.name)) continue;
+        if (!read_number(message, s.name, "", s.out, &why)) return invalid(why);
+        if (*s.out < 0.0 || *s.out > s.max) {
+          return invalid(std::string(s.name) + " = " + format_number(*s.out) + " " + s.unit +
+                         " is invalid: must be in [0, " + format_number(s.max) + "]");
+        }
+      }
+      break;
+    }
     case Op::Mission: {
       if (!check_keys({"goals"})) return invalid("unknown field '" + shorten(bad) + "'");
       const auto it = message.find("goals");
@@ -358,6 +384,7 @@ ParseResult parse_command_json(const json& message) {
     case Op::Resume:
     case Op::Release:
     case Op::GetParams:
+    case Op::GlobalLocalization:
       if (!check_keys({})) return invalid("unknown field '" + shorten(bad) + "'");
       break;
   }

@@ -4,6 +4,7 @@
 // returned to that client. It never throws and never touches server state (fuzz target
 // `api_command`).
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -28,14 +29,16 @@ enum class Op {
   LoadMap,
   SetInitialPose,
   Subscribe,
-  Auth,           ///< present a token (server/security/)
-  Heartbeat,      ///< "I am still here": renews the control lease of its holder
-  LeaseAcquire,   ///< take the control lease
-  LeaseRelease,   ///< give it up (the robot stops: nobody is in control)
-  LeaseHandover,  ///< offer it to session `target`
-  LeaseAccept,    ///< accept an offer
-  LeaseDecline,   ///< decline an offer (or, by the holder, a request; by the requester: withdraw)
-  LeaseRequest,   ///< ask the holder for control (the holder answers with a handover)
+  Auth,             ///< present a token (server/security/)
+  Heartbeat,        ///< "I am still here": renews the control lease of its holder
+  LeaseAcquire,     ///< take the control lease
+  LeaseRelease,     ///< give it up (the robot stops: nobody is in control)
+  LeaseHandover,    ///< offer it to session `target`
+  LeaseAccept,      ///< accept an offer
+  LeaseDecline,     ///< decline an offer (or, by the holder, a request; by the requester: withdraw)
+  LeaseRequest,     ///< ask the holder for control (the holder answers with a handover)
+  SetPoseEstimate,  ///< localization: "2D pose estimate" (pose + optional std devs)
+  GlobalLocalization,  ///< localization: uniform spread over the map's free space
 };
 
 /// True for the ops the network front end handles with the access controller itself (they
@@ -56,6 +59,8 @@ struct Command {
   std::string token;         ///< auth (never logged)
   std::string target;        ///< lease_handover: the receiving session id
   double rate_hz{protocol::kDefaultRateHz};  ///< subscribe, kMinRateHz..kMaxRateHz
+  double sigma_xy{NAN};   ///< set_pose_estimate [m] per axis, NaN = the filter's default
+  double sigma_yaw{NAN};  ///< set_pose_estimate [rad], NaN = the filter's default
 };
 
 /// Why a message was refused; `id` and `op` are echoed when they could be read.

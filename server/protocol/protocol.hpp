@@ -31,6 +31,9 @@ inline constexpr double kDefaultRateHz = 20.0;
 inline constexpr double kMaxCoordinate = 1.0e5;
 /// [rad] Largest |yaw| accepted in a pose (then wrapped to (-pi, pi]).
 inline constexpr double kMaxYaw = 100.0;
+/// [m] / [rad] Largest standard deviations a set_pose_estimate may give.
+inline constexpr double kMaxPoseSigmaXy = 10.0;
+inline constexpr double kMaxPoseSigmaYaw = 3.14159265358979323846;
 
 namespace op {
 inline constexpr std::string_view kGoal = "goal";
@@ -44,6 +47,8 @@ inline constexpr std::string_view kSetParams = "set_params";
 inline constexpr std::string_view kGetParams = "get_params";
 inline constexpr std::string_view kLoadMap = "load_map";
 inline constexpr std::string_view kSetInitialPose = "set_initial_pose";
+inline constexpr std::string_view kSetPoseEstimate = "set_pose_estimate";
+inline constexpr std::string_view kGlobalLocalization = "global_localization";
 inline constexpr std::string_view kSubscribe = "subscribe";
 inline constexpr std::string_view kAuth = "auth";
 inline constexpr std::string_view kHeartbeat = "heartbeat";

@@ -97,6 +97,15 @@ nlohmann::json state_message(const TelemetryFrame& f, bool with_scan) {
                                               {"route_count", f.route_targets},
                                               {"recovery", f.recovery_phase}}
                              : nlohmann::json(nullptr);
+  const LocalizationTelemetry& l = f.localization;
+  m["localization"] = {
+      {"state", l.state},
+      {"degraded", l.degraded},
+      {"confidence", l.confidence},
+      {"covariance", {{"xx", l.cov_xx}, {"xy", l.cov_xy}, {"yy", l.cov_yy}, {"yaw", l.cov_yaw}}},
+      {"map_to_odom", pose_json(l.map_to_odom)},
+      {"particles", l.particles},
+      {"reason", l.reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(l.reason.c_str())}};
   m["loop"] = {{"period_ms", f.loop_period_ms},
                {"overruns", f.overruns},
                {"last_cycle_ms", f.last_cycle_ms}};

@@ -35,6 +35,20 @@ struct ObstacleRow {
   double vy{0.0};      ///< [m/s]
 };
 
+/// Where the robot believes it is (issue #17; "off" = odometry from the initial pose only).
+struct LocalizationTelemetry {
+  const char* state{"off"};  ///< static string: off | converging | ok | lost
+  bool degraded{false};      ///< trusted, last update below par: driving slowly
+  double confidence{0.0};    ///< [-] 0..1
+  double cov_xx{0.0};        ///< [m^2] pose covariance in the map frame
+  double cov_xy{0.0};        ///< [m^2]
+  double cov_yy{0.0};        ///< [m^2]
+  double cov_yaw{0.0};       ///< [rad^2]
+  Pose2 map_to_odom;         ///< REP-105 map -> odom
+  int particles{0};
+  FixedText reason;  ///< why not trusted ("" when ok)
+};
+
 struct TelemetryFrame {
   std::uint64_t seq{0};
   double t{0.0};  ///< [s] since server start
@@ -79,6 +93,7 @@ struct TelemetryFrame {
   int route_index{0};        ///< target point of the followed route (0 = first)
   int route_targets{0};      ///< points of the followed route (legs split, 0 = no route yet)
   const char* recovery_phase{"idle"};  ///< static string from to_string(RecoveryPhase)
+  LocalizationTelemetry localization;  ///< filled by the control loop's LocalizationLink
 };
 
 /// The "state" message; the scan is included only when `with_scan`.

@@ -255,6 +255,7 @@ json command_fields(const server::Command& cmd) {
   switch (cmd.op) {
     case Op::Goal:
     case Op::SetInitialPose:
+    case Op::SetPoseEstimate:
       c["pose"] = pose_json(cmd.pose);
       break;
     case Op::Mission: {

@@ -1,26 +1,11 @@
 #include "server/runtime/localization_worker.hpp"
 
-#include <time.h>
-
-#include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <span>
 
 namespace safenav::server {
-namespace {
-
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-}  // namespace
 
 LocalizationWorker::LocalizationWorker(localization::LocalizationParams params, std::uint64_t seed)
-    : params_(params), seed_(seed) {
-  params_.validate();
+    : core_(params, seed) {
   thread_ = std::jthread([this](std::stop_token stop) { run(stop); });
 }
 
@@ -79,7 +64,7 @@ void LocalizationWorker::run(std::stop_token stop) {
       worked = true;
     }
     if (inputs_.pop(&in)) {
-      use(in);
+      if (core_.use(in)) publish();
       worked = true;
     }
     // Polling keeps the control thread's side a plain try_push (no condition variable to
@@ -90,62 +75,22 @@ void LocalizationWorker::run(std::stop_token stop) {
 
 void LocalizationWorker::execute(const Command& c) {
   switch (c.kind) {
-    case Command::Kind::SetMap: {
-      mcl_.reset();
-      current_ = LocalizationOutput{};
-      if (c.map) {
-        auto field = std::make_shared<const localization::LikelihoodField>(
-            *c.map, params_.max_distance, maps::UnknownPolicy::Blocking, params_.spawn_clearance);
-        if (field->spawn_cells() > 0) {
-          mcl_ =
-              std::make_unique<localization::MonteCarloLocalizer>(std::move(field), params_, seed_);
-          current_.has_map = true;
-        }
-      }
+    case Command::Kind::SetMap:
+      core_.set_map(c.map);
       break;
-    }
     case Command::Kind::SetPose:
-      if (!mcl_) return;
-      mcl_->set_pose(c.pose, c.odom, c.sigma_xy, c.sigma_yaw);
-      current_.last_update_odom = c.odom;
+      core_.set_pose(c.pose, c.odom, c.sigma_xy, c.sigma_yaw);
       break;
     case Command::Kind::Global:
-      if (!mcl_) return;
-      mcl_->global_localization(c.odom);
-      current_.last_update_odom = c.odom;
+      core_.global_localization(c.odom);
       break;
   }
-  publish();
-}
-
-void LocalizationWorker::use(const LocalizationInput& in) {
-  if (!mcl_) return;
-  const std::size_t n = static_cast<std::size_t>(std::clamp(in.beams, 0, int(in.ranges.size())));
-  const controller::ScanView view{std::span<const float>(in.ranges.data(), n),
-                                  in.angle_min,
-                                  in.angle_increment,
-                                  in.range_min,
-                                  in.range_max,
-                                  in.laser_mount};
-  const double c0 = thread_cpu_seconds();
-  if (!mcl_->update(in.odom, view)) return;
-  current_.last_update_cpu_s = thread_cpu_seconds() - c0;
-  current_.last_update_odom = in.odom;
-  ++current_.inputs_used;
   publish();
 }
 
 void LocalizationWorker::publish() {
-  if (mcl_) {
-    current_.estimate = mcl_->estimate();
-    current_.needs_scan = mcl_->estimate().valid && mcl_->wants_update(current_.last_update_odom);
-  } else {
-    current_.estimate = {};
-    current_.needs_scan = false;
-  }
-  ++current_.sequence;
   std::lock_guard lock(out_mutex_);
-  out_ = current_;
+  out_ = core_.output();
 }
 
 }  // namespace safenav::server

@@ -3,7 +3,8 @@
 // likelihood field, takes (odometry, scan) pairs from the control thread and publishes the
 // newest estimate. The control thread only uses the try_ forms (offer, try_latest), so it never
 // waits on the filter; inputs offered while the worker is busy are dropped and counted.
-// Not yet wired into Runtime / Navigator (docs/localization.md "Open").
+// The filter and its bookkeeping are server/nav/localization_core (shared with the offline
+// runner's InlineLocalization); this class only adds the thread and the hand-off.
 
 #include <array>
 #include <atomic>
@@ -16,6 +17,7 @@
 #include "localization/localization_params.hpp"
 #include "localization/monte_carlo_localizer.hpp"
 #include "maps/occupancy_map.hpp"
+#include "server/nav/localization_core.hpp"
 #include "server/nav/localization_port.hpp"
 #include "server/nav/mailbox.hpp"
 
@@ -52,7 +54,7 @@ class LocalizationWorker final : public LocalizationPort {
   bool try_latest(std::uint64_t* seen, LocalizationOutput* out) const override;
   std::uint64_t dropped_inputs() const { return dropped_.load(std::memory_order_relaxed); }
 
-  const localization::LocalizationParams& params() const override { return params_; }
+  const localization::LocalizationParams& params() const override { return core_.params(); }
 
  private:
   struct Command {
@@ -65,18 +67,13 @@ class LocalizationWorker final : public LocalizationPort {
   };
   void run(std::stop_token stop);
   void execute(const Command& c);
-  void use(const LocalizationInput& in);
   void publish();
 
-  localization::LocalizationParams params_;
-  std::uint64_t seed_;
   BoundedQueue<Command, 8> commands_;
   BoundedQueue<LocalizationInput, 1> inputs_;
   std::atomic<std::uint64_t> dropped_{0};
 
-  // Worker thread only.
-  std::unique_ptr<localization::MonteCarloLocalizer> mcl_;
-  LocalizationOutput current_;
+  LocalizationCore core_;  // worker thread only, once the thread runs
 
   mutable std::mutex out_mutex_;
   LocalizationOutput out_;  // GUARDED_BY(out_mutex_)

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 
 #include "hardware/sim/simulated_devices.hpp"
@@ -14,6 +15,7 @@
 #include "server/params/param_store.hpp"
 #include "server/protocol/protocol.hpp"
 #include "server/runtime/devices.hpp"
+#include "server/runtime/localization_worker.hpp"
 
 namespace safenav::server {
 
@@ -63,7 +65,8 @@ struct Runtime::Impl {
   std::unique_ptr<Devices> devices;
   std::unique_ptr<Navigator> navigator;
   std::unique_ptr<PlannerWorker> planner;
-  std::unique_ptr<ControlLoop> loop;
+  std::unique_ptr<LocalizationWorker> localization;  ///< null with --localization off
+  std::unique_ptr<ControlLoop> loop;                 ///< after `localization`: reads it
   double start_time{steady_now()};
   std::function<void()> wake;
   AuditHook audit;
@@ -101,6 +104,16 @@ struct Runtime::Impl {
     }
     return Reply::accepted();
   }
+  /// The base's odometry now (what a pose estimate given now refers to).
+  Pose2 odometry_now() const { return devices->base->state().odom_pose; }
+  /// Hands a pose estimate to the localization thread (σ NaN: the filter's defaults).
+  bool estimate_pose(const Pose2& pose, const Pose2& odom, double sigma_xy, double sigma_yaw) {
+    const auto& p = localization->params();
+    return localization->set_pose(pose, odom,
+                                  std::isfinite(sigma_xy) ? sigma_xy : p.initial_sigma_xy,
+                                  std::isfinite(sigma_yaw) ? sigma_yaw : p.initial_sigma_yaw);
+  }
+  Reply localization_command(const Command& cmd);
   Reply execute(const Command& cmd);
   std::filesystem::path resolve_map(const std::string& path, std::string* why) const;
 };
@@ -138,16 +151,37 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
     im.navigator->handle(init, 0.0);
   }
   im.planner = std::make_unique<PlannerWorker>(im.initial_map, im.params, im.config.seed);
-  if (im.devices->world) {
+  if (im.config.localization) {
+    // The filter starts from the configured (or most open) pose with the default spread: on
+    // the real base that pose is a guess; the first scans (taken at rest: no-motion updates)
+    // confirm or correct it before any goal is driven.
+    im.localization =
+        std::make_unique<LocalizationWorker>(localization::LocalizationParams{}, im.config.seed);
+    im.localization->set_map(im.initial_map);
+    im.estimate_pose(start, im.devices->world ? start : im.odometry_now(), NAN, NAN);
+  }
+  // Every map loaded at run time goes to the localization thread (its pose is then unknown on
+  // the real base: set a pose estimate or start global localization).
+  auto localize_on = [&im](const std::shared_ptr<const maps::OccupancyMap>& map) {
+    if (im.localization) im.localization->set_map(map);
+  };
+  if (!im.devices->world) {
+    im.planner->set_map_hook([localize_on](const std::shared_ptr<const maps::OccupancyMap>& map,
+                                           const maps::ClearanceMap&) { localize_on(map); });
+  } else {
     // load_map in simulation moves the robot into the new world: the simulated laser and the
     // collision check see the new map, the robot stands at its most open point, at rest, and
     // navigation is cancelled (a goal in the old map's coordinates means nothing here). Runs on
     // the planner thread, which start() starts once im.loop exists.
-    im.planner->set_map_hook([&im](const std::shared_ptr<const maps::OccupancyMap>& map,
-                                   const maps::ClearanceMap& clearance) {
+    im.planner->set_map_hook([&im, localize_on](
+                                 const std::shared_ptr<const maps::OccupancyMap>& map,
+                                 const maps::ClearanceMap& clearance) {
       const Pose2 start = most_open_pose(clearance);
       im.devices->world->with([&](hardware::sim::SimulatedWorld& w) { w.set_map(*map, start); });
       im.world_map = map;  // after the swap: the world no longer reads the previous map
+      localize_on(map);
+      // The simulated robot stands where it was put (odometry restarts there).
+      if (im.localization) im.estimate_pose(start, start, NAN, NAN);
       NavCommand cancel;
       cancel.op = NavOp::Cancel;
       for (int i = 0; i < 50 && !im.loop->submit(cancel); ++i) std::this_thread::yield();
@@ -158,6 +192,7 @@ Runtime::Runtime(RuntimeConfig config) : impl_(std::make_unique<Impl>()) {
   im.loop = std::make_unique<ControlLoop>(*im.navigator, *im.devices->base, *im.devices->laser,
                                           *im.planner, *im.store, 1.0 / im.config.rate_hz);
   im.loop->set_realtime(im.config.realtime);
+  if (im.localization) im.loop->set_localization(im.localization.get(), im.devices->laser_mount);
   spdlog::info("map {} ({}x{} cells at {} m), robot at ({:.2f}, {:.2f}, {:.2f})",
                im.config.map_yaml.string(), im.initial_map->width(), im.initial_map->height(),
                im.initial_map->resolution(), start.x, start.y, start.yaw);
@@ -291,8 +326,10 @@ Reply Runtime::Impl::execute(const Command& cmd) {
       if (devices->world) {
         // In simulation the world itself is moved: odometry follows the true pose.
         devices->world->with([&](hardware::sim::SimulatedWorld& w) { w.set_pose(cmd.pose); });
+        if (localization) estimate_pose(cmd.pose, cmd.pose, NAN, NAN);
         return Reply::accepted({{"pose", pose_json(cmd.pose)}, {"simulated", true}});
       }
+      if (localization) estimate_pose(cmd.pose, odometry_now(), NAN, NAN);
       nav.op = NavOp::SetInitialPose;
       nav.pose = cmd.pose;
       return submit(nav, {{"pose", pose_json(cmd.pose)}});
@@ -325,6 +362,9 @@ Reply Runtime::Impl::execute(const Command& cmd) {
       planner->request_load_map(path);
       return Reply::accepted({{"loading", cmd.path}});
     }
+    case Op::SetPoseEstimate:
+    case Op::GlobalLocalization:
+      return localization_command(cmd);
     case Op::Subscribe:
     case Op::Heartbeat:
       return Reply::accepted();
@@ -339,6 +379,31 @@ Reply Runtime::Impl::execute(const Command& cmd) {
                             "access control is handled by the network front end");
   }
   return Reply::refused(ErrorCode::UnknownOp, "unhandled op");
+}
+
+Reply Runtime::Impl::localization_command(const Command& cmd) {
+  if (!localization) {
+    return Reply::refused(ErrorCode::Unavailable,
+                          "localization is off (--localization off): use set_initial_pose");
+  }
+  const Pose2 odom = odometry_now();
+  if (cmd.op == Op::GlobalLocalization) {
+    if (!localization->global_localization(odom)) {
+      return Reply::refused(ErrorCode::Busy, "the localization thread is busy: retry shortly");
+    }
+    return Reply::accepted({{"particles", localization->params().global_particles}});
+  }
+  if (Reply r = check_in_map(cmd.pose, "pose"); !r.ok) return r;
+  // Allowed while navigating: this is how an operator helps a lost robot. Navigation stays
+  // paused until the new estimate is trusted.
+  if (!estimate_pose(cmd.pose, odom, cmd.sigma_xy, cmd.sigma_yaw)) {
+    return Reply::refused(ErrorCode::Busy, "the localization thread is busy: retry shortly");
+  }
+  const auto& p = localization->params();
+  return Reply::accepted(
+      {{"pose", pose_json(cmd.pose)},
+       {"sigma_xy", std::isfinite(cmd.sigma_xy) ? cmd.sigma_xy : p.initial_sigma_xy},
+       {"sigma_yaw", std::isfinite(cmd.sigma_yaw) ? cmd.sigma_yaw : p.initial_sigma_yaw}});
 }
 
 json Runtime::params_message() const {

@@ -229,6 +229,8 @@ void load_config_file(const std::filesystem::path& file, RuntimeConfig* rc, Netw
       rc->seed = static_cast<unsigned>(number(v, key));
     } else if (key == "initial_pose") {
       rc->initial_pose = pose(v, key);
+    } else if (key == "localization") {
+      rc->localization = flag(v, key);
     } else if (key == "laser_mount") {
       rc->laser_mount = pose(v, key);
     } else if (key == "listen") {

@@ -47,6 +47,9 @@ struct RuntimeConfig {
   std::optional<Pose2> initial_pose;    ///< map frame; default: the most open point of the map
   Pose2 laser_mount{.x = 0.25, .y = 0.0, .yaw = 0.0};  ///< laser in base_link
   unsigned seed{1};                                    ///< roadmap and simulator noise seed
+  /// Laser localization (docs/localization.md): the map pose is the filter's map<-odom
+  /// composed with odometry. false ("--localization off"): odometry from the initial pose.
+  bool localization{true};
   ServerParams params;
   std::filesystem::path maps_root;  ///< load_map paths resolve against this (and must stay in it)
 };

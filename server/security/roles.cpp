@@ -41,6 +41,10 @@ const std::vector<AccessRule>& table() {
       {lease_handover, "lease_handover", false, {kOperator}, LeaseRule::holder, false},
       {lease_accept, "lease_accept", false, {kOperator}, LeaseRule::none, false},
       {lease_decline, "lease_decline", false, {kOperator, kViewer, kTuner}, LeaseRule::none, false},
+      // A trusted estimate resumes a goal paused for localization: motion-affecting, like
+      // set_initial_pose.
+      {set_pose_estimate, "set_pose_estimate", false, {kOperator}, LeaseRule::holder, false},
+      {global_localization, "global_localization", false, {kOperator}, LeaseRule::holder, false},
   };
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (static_cast<std::size_t>(rows[i].op) != i) {

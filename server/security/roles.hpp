@@ -21,23 +21,25 @@ enum class Role : std::uint8_t {
 
 /// Every operation a client can request (WebSocket "op" or HTTP endpoint).
 enum class Operation : std::uint8_t {
-  auth,              ///< present a token
-  watch,             ///< subscribe, get_params, GET state/health/map
-  goal,              ///< drive to a pose
-  mission,           ///< drive through a list of poses
-  cancel,            ///< drop the current goal/mission (stops the robot)
-  pause,             ///< hold position (stops the robot)
-  resume,            ///< continue a paused goal/mission
-  set_initial_pose,  ///< relocalise
-  estop,             ///< engage the emergency stop
-  release,           ///< release the emergency stop
-  set_params,        ///< change controller/planner parameters
-  load_map,          ///< switch map
-  lease_acquire,     ///< take the control lease
-  lease_release,     ///< give the control lease up
-  lease_handover,    ///< offer the control lease to another session
-  lease_accept,      ///< accept an offered control lease
-  lease_decline,     ///< decline an offered control lease
+  auth,                 ///< present a token
+  watch,                ///< subscribe, get_params, GET state/health/map
+  goal,                 ///< drive to a pose
+  mission,              ///< drive through a list of poses
+  cancel,               ///< drop the current goal/mission (stops the robot)
+  pause,                ///< hold position (stops the robot)
+  resume,               ///< continue a paused goal/mission
+  set_initial_pose,     ///< relocalise
+  estop,                ///< engage the emergency stop
+  release,              ///< release the emergency stop
+  set_params,           ///< change controller/planner parameters
+  load_map,             ///< switch map
+  lease_acquire,        ///< take the control lease
+  lease_release,        ///< give the control lease up
+  lease_handover,       ///< offer the control lease to another session
+  lease_accept,         ///< accept an offered control lease
+  lease_decline,        ///< decline an offered control lease
+  set_pose_estimate,    ///< localization: a pose estimate (can start motion: resumes a goal)
+  global_localization,  ///< localization: spread the particles over the whole map
 };
 
 /// What the control lease must look like for an operation to go ahead.
