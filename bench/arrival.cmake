@@ -34,3 +34,12 @@ add_test(NAME arrival.subset_real_base
                  --only "nav2_depot|aws_small_house|office|hall" --min-reached 0
                  --smooth 1.22)
 set_tests_properties(arrival.subset_real_base PROPERTIES LABELS "server;integration" TIMEOUT 300)
+
+# The same subset with laser localization in the loop (issue #17): zero violations and
+# collisions asserted; reached % against arrival.subset_real_base in docs/benchmarks.md.
+add_test(NAME arrival.subset_real_base_localized
+         COMMAND safenav-arrival --families real,office,hall --seeds 101 --pairs 3
+                 --only "nav2_depot|aws_small_house|office|hall" --min-reached 0
+                 --smooth 1.22 --localization)
+set_tests_properties(arrival.subset_real_base_localized PROPERTIES LABELS "server;integration"
+                     TIMEOUT 300)

@@ -24,12 +24,13 @@ const char* to_string(LocalizationState state) {
 }
 
 LocalizationGuard::LocalizationGuard(LocalizationGuardConfig config) : config_(config) {
-  if (config_.converge_updates < 1 || config_.lost_updates < 1 ||
+  if (config_.converge_updates < 1 || config_.lost_updates < 1 || config_.recover_updates < 1 ||
       !(config_.lost_confidence <= config_.trust_confidence) || !(config_.max_jump_xy > 0.0) ||
       !(config_.max_jump_yaw > 0.0) || !(config_.degraded_speed >= 0.0) ||
       !(config_.stationary_update_period > 0.0)) {
     throw std::invalid_argument(
-        "localization guard: need converge_updates, lost_updates >= 1, lost_confidence <= "
+        "localization guard: need converge_updates, lost_updates, recover_updates >= 1, "
+        "lost_confidence <= "
         "trust_confidence, max_jump_xy, max_jump_yaw, stationary_update_period > 0, "
         "degraded_speed >= 0");
   }
@@ -94,10 +95,15 @@ void LocalizationGuard::judge_update(const LocalizationOutput& out) {
   const double syaw = std::sqrt(std::max(e.covariance[8], 0.0));
   const bool tight =
       sx <= config_.max_sigma_xy && sy <= config_.max_sigma_xy && syaw <= config_.max_sigma_yaw;
-  if (e.confidence >= config_.trust_confidence && tight) {
+  // While the filter still draws recovery particles it does not trust its own fit either.
+  const bool settled = e.recovery_share <= 0.0;
+  if (e.confidence >= config_.trust_confidence && tight &&
+      (settled || verdict_.state != LocalizationState::Lost)) {
     bad_ = 0;
     ++good_;
-    if (verdict_.state == LocalizationState::Ok || good_ >= config_.converge_updates) {
+    const int needed = verdict_.state == LocalizationState::Lost ? config_.recover_updates
+                                                                 : config_.converge_updates;
+    if (verdict_.state == LocalizationState::Ok || good_ >= needed) {
       verdict_.state = LocalizationState::Ok;
       verdict_.degraded = false;
       verdict_.reason.assign("");

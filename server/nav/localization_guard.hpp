@@ -27,9 +27,13 @@ struct LocalizationGuardConfig {
   double trust_confidence{0.5};  ///< [-] an update at or above (and spread within) is good
   double lost_confidence{0.25};  ///< [-] an update below is bad
   int converge_updates{2};       ///< good updates in a row to trust a fresh estimate, >= 1
-  int lost_updates{2};           ///< bad updates in a row to declare the pose lost, >= 1
-  double max_sigma_xy{0.25};     ///< [m] largest position std dev (either axis) of a good update
-  double max_sigma_yaw{0.15};    ///< [rad] largest heading std dev of a good update
+  /// Good updates in a row to trust a lost estimate again, >= 1. More than a fresh estimate
+  /// needs: after a kidnap the filter's first confident hypothesis is often a look-alike place,
+  /// and at rest (no-motion updates) only time tells them apart.
+  int recover_updates{8};
+  int lost_updates{2};         ///< bad updates in a row to declare the pose lost, >= 1
+  double max_sigma_xy{0.25};   ///< [m] largest position std dev (either axis) of a good update
+  double max_sigma_yaw{0.15};  ///< [rad] largest heading std dev of a good update
   /// [m] / [rad] A trusted estimate that moves by more than this between two updates (0.25 m of
   /// driving apart) has jumped: odometry is never that wrong over one step.
   double max_jump_xy{0.5};

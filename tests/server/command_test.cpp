@@ -188,3 +188,40 @@ TEST(Command, OversizedMessageIsRefusedUnread) {
 
 }  // namespace
 }  // namespace safenav::server
+
+namespace safenav::server {
+namespace {
+
+TEST(Command, SetPoseEstimateWithAndWithoutSpread) {
+  const Command a = ok(R"({"op":"set_pose_estimate","pose":{"x":1,"y":2,"yaw":0.5}})");
+  EXPECT_EQ(a.op, Op::SetPoseEstimate);
+  EXPECT_DOUBLE_EQ(a.pose.x, 1.0);
+  EXPECT_TRUE(std::isnan(a.sigma_xy));  // the filter's default
+  EXPECT_TRUE(std::isnan(a.sigma_yaw));
+  const Command b = ok(
+      R"({"op":"set_pose_estimate","pose":{"x":1,"y":2,"yaw":0},"sigma_xy":0.2,"sigma_yaw":0.1})");
+  EXPECT_DOUBLE_EQ(b.sigma_xy, 0.2);
+  EXPECT_DOUBLE_EQ(b.sigma_yaw, 0.1);
+  EXPECT_EQ(ok(R"({"op":"global_localization"})").op, Op::GlobalLocalization);
+}
+
+TEST(Command, SetPoseEstimateRefusesBadSpreadsAndFields) {
+  EXPECT_THAT(
+      bad(R"({"op":"set_pose_estimate","pose":{"x":1,"y":2,"yaw":0},"sigma_xy":-0.1})").message,
+      ::testing::HasSubstr("sigma_xy = -0.1 m is invalid: must be in [0, 10]"));
+  EXPECT_THAT(
+      bad(R"({"op":"set_pose_estimate","pose":{"x":1,"y":2,"yaw":0},"sigma_yaw":4})").message,
+      ::testing::HasSubstr("sigma_yaw = 4 rad is invalid"));
+  EXPECT_THAT(
+      bad(R"({"op":"set_pose_estimate","pose":{"x":1,"y":2,"yaw":0},"sigma_xy":"wide"})").message,
+      ::testing::HasSubstr("sigma_xy must be a number"));
+  EXPECT_THAT(bad(R"({"op":"set_pose_estimate","sigma_xy":0.1})").message,
+              ::testing::HasSubstr("pose is missing"));
+  EXPECT_THAT(bad(R"({"op":"set_pose_estimate","pose":{"x":1,"y":2,"yaw":0},"sigma":1})").message,
+              ::testing::HasSubstr("unknown field 'sigma'"));
+  EXPECT_THAT(bad(R"({"op":"global_localization","pose":{"x":1,"y":2,"yaw":0}})").message,
+              ::testing::HasSubstr("unknown field 'pose'"));
+}
+
+}  // namespace
+}  // namespace safenav::server

@@ -1,5 +1,6 @@
 // The control loop's cycle never touches the heap: idle, planning, driving and arriving. The
-// real ControlLoop runs on its thread with the simulated devices, the planner worker and a goal;
+// real ControlLoop runs on its thread with the simulated devices, the planner worker, the
+// localization thread (laser localization in the loop) and a goal;
 // operator new counts per thread, and the loop's wake-up hook (called once per cycle, on the
 // control thread) records how many allocations that thread made since the previous cycle.
 
@@ -16,6 +17,7 @@
 #include "maps/default_map.hpp"
 #include "server/nav/control_loop.hpp"
 #include "server/runtime/devices.hpp"
+#include "server/runtime/localization_worker.hpp"
 
 namespace {
 thread_local long t_allocations = 0;
@@ -51,6 +53,12 @@ TEST(ControlLoopNoAlloc, EveryCycleFromIdleToGoalReachedIsAllocationFree) {
   Navigator navigator(params, nav_config);
   PlannerWorker planner(map, params, 1);
   ControlLoop loop(navigator, *devices->base, *devices->laser, planner, store, 0.025);
+  // Localization in the loop, as the Runtime runs it: scans offered, estimates read and judged,
+  // the Navigator steered by the verdict, every cycle (its own thread may allocate).
+  LocalizationWorker localization(localization::LocalizationParams{}, 1);
+  localization.set_map(map);
+  localization.set_pose(start, devices->base->state().odom_pose, 0.5, 0.26);
+  loop.set_localization(&localization, devices->laser_mount);
 
   // Written only by the control thread (in the wake hook), read after stop() joined it.
   static std::array<CycleRecord, 4096> records;

@@ -15,3 +15,13 @@ if(TARGET safenav_runtime AND TARGET safenav_localization_scenario)
   gtest_discover_tests(server_localization_worker_no_alloc_test
                        PROPERTIES LABELS "server;localization" DISCOVERY_TIMEOUT 60)
 endif()
+
+# Localization in the running robot: the trust rule, the Navigator's response, a wrong pose
+# (no violation) and a kidnap on the simulated real base (tests/server/localization_nav_test.cpp).
+if(TARGET safenav_mission)
+  add_executable(server_localization_nav_test
+    ${CMAKE_CURRENT_SOURCE_DIR}/localization_nav_test.cpp)
+  target_link_libraries(server_localization_nav_test PRIVATE safenav_mission GTest::gmock_main)
+  gtest_discover_tests(server_localization_nav_test
+                       PROPERTIES LABELS "server;localization" DISCOVERY_TIMEOUT 60 TIMEOUT 300)
+endif()

@@ -15,12 +15,25 @@ namespace {
 using ::testing::HasSubstr;
 using enum Operation;
 
-const std::vector<Operation> kAllOps = {
-    auth,          watch,         goal,           mission,
-    cancel,        pause,         resume,         set_initial_pose,
-    estop,         release,       set_params,     load_map,
-    lease_acquire, lease_release, lease_handover, lease_accept,
-    lease_decline};
+const std::vector<Operation> kAllOps = {auth,
+                                        watch,
+                                        goal,
+                                        mission,
+                                        cancel,
+                                        pause,
+                                        resume,
+                                        set_initial_pose,
+                                        estop,
+                                        release,
+                                        set_params,
+                                        load_map,
+                                        lease_acquire,
+                                        lease_release,
+                                        lease_handover,
+                                        lease_accept,
+                                        lease_decline,
+                                        set_pose_estimate,
+                                        global_localization};
 
 // The policy from the issue: viewer watches; operator drives (goals, missions, cancel, pause,
 // resume, initial pose, the lease, releasing the e-stop); tuner changes parameters and maps;
@@ -30,11 +43,23 @@ std::set<Operation> expected_for(Role role) {
     case Role::viewer:
       return {auth, watch, estop, lease_decline};
     case Role::operator_:
-      return {auth,           watch,         estop,
-              goal,           mission,       cancel,
-              pause,          resume,        set_initial_pose,
-              release,        lease_acquire, lease_release,
-              lease_handover, lease_accept,  lease_decline};
+      return {auth,
+              watch,
+              estop,
+              goal,
+              mission,
+              cancel,
+              pause,
+              resume,
+              set_initial_pose,
+              release,
+              lease_acquire,
+              lease_release,
+              lease_handover,
+              lease_accept,
+              lease_decline,
+              set_pose_estimate,
+              global_localization};
     case Role::tuner:
       return {auth, watch, estop, set_params, load_map, lease_decline};
   }
@@ -89,6 +114,8 @@ TEST(OperationNames, EveryApiOpOfProtocolV1IsKnown) {
                                                 {"get_params", watch},
                                                 {"load_map", load_map},
                                                 {"set_initial_pose", set_initial_pose},
+                                                {"set_pose_estimate", set_pose_estimate},
+                                                {"global_localization", global_localization},
                                                 {"subscribe", watch},
                                                 {"auth", auth},
                                                 {"lease_acquire", lease_acquire},
@@ -144,7 +171,8 @@ TEST_F(AuthorizeTest, MotionNeedsTheLeaseHeldByTheCaller) {
   EXPECT_THAT(d.message, HasSubstr("send lease_acquire first"));
 
   ASSERT_EQ(lease.acquire({"s2", bob}, t0).status, LeaseStatus::ok);
-  for (Operation op : {goal, mission, resume, set_initial_pose, release}) {
+  for (Operation op :
+       {goal, mission, resume, set_initial_pose, release, set_pose_estimate, global_localization}) {
     d = authorize(alice, op, "s1", lease);
     EXPECT_FALSE(d.allowed) << operation_name(op);
     EXPECT_EQ(refusal_code(d.refusal), "busy");

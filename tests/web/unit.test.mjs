@@ -104,6 +104,7 @@ test('series buffer keeps the newest samples in order and finds a time window', 
 const TABLE = {
   goal: ['operator', 'holder'], mission: ['operator', 'holder'], resume: ['operator', 'holder'],
   set_initial_pose: ['operator', 'holder'], release: ['operator', 'holder'],
+  set_pose_estimate: ['operator', 'holder'], global_localization: ['operator', 'holder'],
   cancel: ['operator', 'none'], pause: ['operator', 'none'],
   set_params: ['tuner', 'mine-or-free'], load_map: ['tuner', 'mine-or-free'],
   lease_release: ['operator', 'must-hold'], lease_handover: ['operator', 'must-hold'],

@@ -14,4 +14,5 @@ export const colors = Object.freeze({
   waypoint: '#facc15',
   waypointDone: '#a3a3a3',
   preview: '#f0abfc',
+  covariance: '#a3e635', // the localization's 2-sigma position ellipse at the robot
 });

@@ -13,6 +13,7 @@ import { goalLayer } from './layers/goal_layer.js';
 import { robotLayer } from './layers/robot_layer.js';
 import { previewLayer } from './layers/preview_layer.js';
 import { scaleLayer } from './layers/scale_layer.js';
+import { localizationLayer } from './layers/localization_layer.js';
 import { MapInput } from './map_input.js';
 import { ParamsPanel } from './params.js';
 import { StatusPanel } from './status_panel.js';
@@ -61,7 +62,7 @@ const mapLayer = new MapLayer((message) => {
   scene.invalidate('map');
 });
 mapLayer.requestHeaders = tokenStore.headers;
-for (const layer of [mapLayer, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
+for (const layer of [mapLayer, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, localizationLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
 const inputCanvas = scene.addLayer(previewLayer, { className: 'input' });
 
 function fitToMap() {
@@ -110,7 +111,7 @@ const missionPanel = new MissionPanel({
   log: (level, text) => log.add(level, text),
 });
 
-const POSE_OP = { goal: 'goal', waypoint: 'mission', pose: 'set_initial_pose' };
+const POSE_OP = { goal: 'goal', waypoint: 'mission', pose: 'set_initial_pose', estimate: 'set_pose_estimate' };
 /** A pose from the map (click, drag) or the typed-goal form: goal, mission waypoint or initial pose. */
 function sendPose(kind, pose) {
   const p = { x: pose.x, y: pose.y, yaw: pose.yaw };
@@ -123,6 +124,7 @@ function sendPose(kind, pose) {
   }
   if (kind === 'waypoint') missionPanel.add(p);
   else if (kind === 'pose') command('set_initial_pose', { pose: p }, `initial pose set to ${fmtPose(p)}`);
+  else if (kind === 'estimate') command('set_pose_estimate', { pose: p }, `pose estimate set to ${fmtPose(p)}`);
   else command('goal', { pose: p }, `goal sent ${fmtPose(p)}`);
 }
 
@@ -148,6 +150,14 @@ function setTool(tool) {
 }
 for (const b of document.querySelectorAll('.tool')) b.addEventListener('click', () => setTool(b.dataset.tool));
 $('fit-btn').addEventListener('click', fitToMap);
+$('global-loc-btn').addEventListener('click', () => {
+  const why = access.why('global_localization');
+  if (why) {
+    notice('warn', `global localization not started: ${why}`);
+    return;
+  }
+  command('global_localization', {}, 'global localization started: particles spread over the whole map');
+});
 for (const box of document.querySelectorAll('.layer-toggle input')) {
   box.addEventListener('change', () => scene.setVisible(box.value, box.checked));
 }
@@ -163,6 +173,7 @@ window.addEventListener('keydown', (e) => {
   if (key === 'escape') input.cancel();
   else if (key === 'g') setTool('goal');
   else if (key === 'i') setTool('pose');
+  else if (key === 'e') setTool('estimate');
   else if (key === 'h') setTool('pan');
   else if (key === 'f') fitToMap();
 });
@@ -290,7 +301,7 @@ conn.addEventListener('state', (e) => {
   model.state = s;
   model.stateAt = performance.now();
   model.stale = false;
-  const layers = ['route', 'obstacles', 'goal', 'robot', 'mission'];
+  const layers = ['route', 'obstacles', 'goal', 'robot', 'mission', 'localization'];
   if (s.scan) {
     model.scan = s.scan;
     layers.push('scan');

@@ -66,7 +66,7 @@ export class MapInput {
     if (!pan && e.button !== 0) return;
     e.preventDefault();
     this.#canvas.setPointerCapture(e.pointerId);
-    const poseKind = this.tool === 'pose' ? 'pose' : e.shiftKey ? 'waypoint' : 'goal';
+    const poseKind = this.tool === 'pose' || this.tool === 'estimate' ? this.tool : e.shiftKey ? 'waypoint' : 'goal';
     this.#gesture = { kind: pan ? 'pan' : 'pose', poseKind, pointerId: e.pointerId, start: p, last: p, dragging: false };
     if (pan) this.#canvas.parentElement.classList.add('panning');
   }

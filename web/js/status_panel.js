@@ -5,6 +5,7 @@ const ROWS = [
   ['telemetry', 'state stream'],
   ['estop', 'emergency stop'],
   ['nav', 'navigation'],
+  ['localization', 'localization'],
   ['mode', 'controller mode'],
   ['qp', 'QP'],
   ['clearance', 'min clearance'],
@@ -14,6 +15,7 @@ const ROWS = [
 ];
 
 const fixed = (v, digits) => (Number.isFinite(v) ? v.toFixed(digits) : '–');
+const LOC_LEVEL = { ok: 'ok', converging: 'warn', lost: 'error' };
 const NAV_LEVEL = { idle: '', planning: 'ok', driving: 'ok', paused: 'warn', reached: 'ok', failed: 'error', estop: 'error' };
 
 function deviceText(d, extra) {
@@ -61,6 +63,19 @@ export class StatusPanel {
     else this.set('telemetry', stale ? `stale: nothing for ${ageS.toFixed(1)} s (seq ${seq})` : `live · seq ${seq}`, stale ? 'error' : 'ok');
   }
 
+  /** The localization row: state, confidence, position spread (docs/ui.md). */
+  setLocalization(l) {
+    if (!l || l.state === 'off') {
+      this.set('localization', 'off (odometry from the initial pose)', '');
+      return;
+    }
+    const c = l.covariance ?? {};
+    const sigma = Math.sqrt(Math.max(c.xx ?? 0, c.yy ?? 0, 0));
+    const parts = [l.degraded ? 'ok, slowed' : l.state, `confidence ${fixed(l.confidence, 2)}`, `σ ${fixed(sigma, 2)} m`];
+    if (l.reason) parts.push(l.reason);
+    this.set('localization', parts.join(' · '), LOC_LEVEL[l.state] ?? 'warn');
+  }
+
   setState(s) {
     const estop = s.estop?.engaged;
     this.set('estop', estop ? `ENGAGED${s.estop.reason ? ': ' + s.estop.reason : ''}` : 'released', estop ? 'error' : 'ok');
@@ -72,6 +87,7 @@ export class StatusPanel {
     } else {
       this.set('nav', `${s.nav ?? '?'}${mission}`, NAV_LEVEL[s.nav] ?? 'warn');
     }
+    this.setLocalization(s.localization);
     this.set('mode', `${s.mode ?? '?'} · V1 ${fixed(s.V1, 3)}`);
     const qpOk = String(s.qp?.status ?? '').toLowerCase() === 'optimal';
     const control = s.control_status ? ` · control ${s.control_status}` : '';
