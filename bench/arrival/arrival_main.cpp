@@ -54,7 +54,7 @@ struct Options {
   double carrot{NAN};          // [m] carrot look-ahead (NaN: the Navigator's default)
   fs::path draw_dir;           // failed runs drawn here (map, routes, trajectory)
   bool verbose{false};
-  bool ideal_sim{false};  // --ideal-sim: no delay, exact odometry (default: the real base)
+  bool ideal_sim{false};     // --ideal-sim: no delay, exact odometry (default: the real base)
   bool localization{false};  // --localization: laser localization in the loop (issue #17)
 };
 
