@@ -40,6 +40,7 @@ LocalizationGuard::LocalizationGuard(LocalizationGuardConfig config) : config_(c
 }
 
 void LocalizationGuard::lose(const char* why) {
+  needed_ = config_.recover_updates;
   verdict_.state = LocalizationState::Lost;
   verdict_.degraded = false;
   verdict_.reason.assign(why);
@@ -64,6 +65,10 @@ void LocalizationGuard::on_output(const LocalizationOutput& out) {
     } else {
       verdict_.state = LocalizationState::Converging;
       verdict_.reason.assign("converging on a new estimate");
+      // A spread over the whole map (global localization) is judged like a lost estimate.
+      const bool global =
+          out.estimate.covariance[0] > 100.0 * config_.max_sigma_xy * config_.max_sigma_xy;
+      needed_ = global ? config_.recover_updates : config_.converge_updates;
     }
   }
   if (!out.estimate.valid || out.inputs_used == inputs_used_) return;
@@ -97,13 +102,12 @@ void LocalizationGuard::judge_update(const LocalizationOutput& out) {
       sx <= config_.max_sigma_xy && sy <= config_.max_sigma_xy && syaw <= config_.max_sigma_yaw;
   // While the filter still draws recovery particles it does not trust its own fit either.
   const bool settled = e.recovery_share <= 0.0;
-  if (e.confidence >= config_.trust_confidence && tight &&
-      (settled || verdict_.state != LocalizationState::Lost)) {
+  const bool strict =
+      verdict_.state == LocalizationState::Lost || needed_ > config_.converge_updates;
+  if (e.confidence >= config_.trust_confidence && tight && (settled || !strict)) {
     bad_ = 0;
     ++good_;
-    const int needed = verdict_.state == LocalizationState::Lost ? config_.recover_updates
-                                                                 : config_.converge_updates;
-    if (verdict_.state == LocalizationState::Ok || good_ >= needed) {
+    if (verdict_.state == LocalizationState::Ok || good_ >= needed_) {
       verdict_.state = LocalizationState::Ok;
       verdict_.degraded = false;
       verdict_.reason.assign("");

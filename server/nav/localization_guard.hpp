@@ -27,9 +27,10 @@ struct LocalizationGuardConfig {
   double trust_confidence{0.5};  ///< [-] an update at or above (and spread within) is good
   double lost_confidence{0.25};  ///< [-] an update below is bad
   int converge_updates{2};       ///< good updates in a row to trust a fresh estimate, >= 1
-  /// Good updates in a row to trust a lost estimate again, >= 1. More than a fresh estimate
-  /// needs: after a kidnap the filter's first confident hypothesis is often a look-alike place,
-  /// and at rest (no-motion updates) only time tells them apart.
+  /// Good updates in a row (with no recovery particles drawn) to trust a lost estimate again,
+  /// or one from a global spread, >= 1. More than an operator's estimate needs: the filter's
+  /// first confident hypothesis there is often a look-alike place, and at rest (no-motion
+  /// updates) only time tells them apart.
   int recover_updates{8};
   int lost_updates{2};         ///< bad updates in a row to declare the pose lost, >= 1
   double max_sigma_xy{0.25};   ///< [m] largest position std dev (either axis) of a good update
@@ -71,6 +72,7 @@ class LocalizationGuard {
   std::uint64_t resets_{~std::uint64_t{0}};
   std::uint64_t inputs_used_{0};
   int good_{0};
+  int needed_{2};  ///< good updates needed to trust the current (not yet trusted) estimate
   int bad_{0};
   bool have_previous_{false};
   Pose2 previous_map_to_odom_;

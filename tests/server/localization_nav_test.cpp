@@ -134,6 +134,27 @@ TEST(LocalizationGuard, ANewEstimateStartsOverAndIsNoJump) {
   EXPECT_THAT(g.verdict().reason.c_str(), HasSubstr("no pose estimate"));
 }
 
+TEST(LocalizationGuard, AGlobalSpreadNeedsAsManyUpdatesAsALostEstimate) {
+  LocalizationGuard g;
+  Outputs o;
+  o.reset();
+  o.out.estimate.covariance = {1e6, 0, 0, 0, 1e6, 0, 0, 0, 3.3};  // the uniform spread
+  g.on_output(o.out);
+  EXPECT_EQ(g.verdict().state, LocalizationState::Converging);
+  for (int i = 0; i < 7; ++i) {
+    g.on_output(o.update(0.0, 1.0, 0.9));
+    EXPECT_EQ(g.verdict().state, LocalizationState::Converging) << i;
+  }
+  o.out.estimate.recovery_share = 0.1;  // still drawing recovery particles: not good
+  g.on_output(o.update(0.0, 1.0, 0.9));
+  EXPECT_EQ(g.verdict().state, LocalizationState::Converging);
+  o.out.estimate.recovery_share = 0.0;
+  for (int i = 0; i < 7; ++i) g.on_output(o.update(0.0, 1.0, 0.9));
+  EXPECT_EQ(g.verdict().state, LocalizationState::Converging);
+  g.on_output(o.update(0.0, 1.0, 0.9));
+  EXPECT_EQ(g.verdict().state, LocalizationState::Ok);
+}
+
 // --- The Navigator's response ---------------------------------------------------------------
 
 constexpr double kDt = 0.025;

@@ -28,14 +28,22 @@ test('pose estimate tool: estimate sent, ellipse and localization state shown', 
     await page.keyboard.press('e');
     assert.equal(await page.locator('.tool[data-tool="estimate"]').getAttribute('aria-pressed'), 'true');
     await dragWorld(page, est.x, est.y, est.yaw, 80);
-    // The next frames show the restart: converging, or the spread of the tool's 0.5 m estimate
-    // (σ² 0.25 m²) before the scans narrow it.
-    const restarted = await page.waitForFunction(() => {
-      const l = window.safenav.model.state?.localization;
-      return l && (l.state === 'converging' || l.covariance.xx > 0.01) ? l : null;
-    }, null, { timeout: 10000 });
-    const l1 = await restarted.jsonValue();
-    assert.ok(['converging', 'ok'].includes(l1.state), `state after the estimate: ${l1.state}`);
+    // The server acknowledged the estimate with the dragged pose (the UI logs the ack).
+    const logged = await page.waitForFunction(() => [...document.querySelectorAll('#log li')]
+      .map((e) => e.textContent).find((t) => /pose estimate set to/.test(t)) ?? null, null, { timeout: waits.driveMs });
+    const m = /pose estimate set to \((-?[\d.]+), (-?[\d.]+), (-?\d+)°\)/.exec(await logged.jsonValue());
+    assert.ok(m, 'no pose estimate in the log');
+    const scale0 = await page.evaluate(() => window.safenav.view.scale);
+    assert.ok(Math.hypot(Number(m[1]) - est.x, Number(m[2]) - est.y) < 0.02 + 1.5 / scale0, `estimate sent at (${m[1]}, ${m[2]}), dragged at (${est.x}, ${est.y})`);
+    // The filter restarted from it (converging) and was trusted again at rest: the server's
+    // "localization trusted" event comes after the ack (the log is newest first). Frames in
+    // between may be too few to catch on a loaded machine, the event is not.
+    const newerThan = (ack) => page.waitForFunction((text) => {
+      const entries = [...document.querySelectorAll('#log li')].map((e) => e.textContent);
+      const at = entries.findIndex((t) => t.includes(text));
+      return at > 0 && entries.slice(0, at).some((t) => /localization trusted/.test(t));
+    }, ack, { timeout: waits.driveMs });
+    await newerThan('pose estimate set to');
     const drawn = await page.evaluate(drawnCentroid, { layer: 'localization', key: 'covariance' });
     await screenshot(page, 'localization-estimate');
     assert.ok(drawn && drawn.pixels > 20, 'covariance ellipse not drawn');
@@ -44,20 +52,28 @@ test('pose estimate tool: estimate sent, ellipse and localization state shown', 
     // An ellipse centred on the robot: its pixels' centroid is the robot's position.
     assert.ok(Math.hypot(drawn.x - st.pose.x, drawn.y - st.pose.y) < 0.25 + 3 / scale,
       `ellipse centred at (${drawn.x}, ${drawn.y}), robot at (${st.pose.x}, ${st.pose.y})`);
-    assert.match(await row(), /^(converging|ok)/);
-
-    // At rest the filter keeps weighing scans (no-motion updates): trusted again, near the truth.
-    await page.waitForFunction(() => window.safenav.model.state?.localization?.state === 'ok', null, { timeout: waits.driveMs });
+    assert.match(await row(), /^ok · confidence/);
     const after = await page.evaluate(() => window.safenav.model.state);
     assert.ok(Math.hypot(after.pose.x - before.pose.x, after.pose.y - before.pose.y) < 0.15,
       `localized at (${after.pose.x}, ${after.pose.y}), robot at (${before.pose.x}, ${before.pose.y})`);
     assert.match(await row(), /^ok · confidence/);
 
-    // Global localization: accepted, the state leaves ok.
+    // Global localization: acknowledged; the filter spreads over the map and is converging (a
+    // global estimate needs 8 settled updates, 2 s at rest) until it is trusted again.
     await page.locator('#global-loc-btn').click();
-    await page.waitForFunction(() => window.safenav.model.state?.localization?.particles > 2000 ||
-      window.safenav.model.state?.localization?.state !== 'ok', null, { timeout: 10000 });
+    await page.waitForFunction(() => [...document.querySelectorAll('#log li')]
+      .some((e) => /global localization started/.test(e.textContent)), null, { timeout: waits.driveMs });
+    await page.waitForFunction(() => window.safenav.model.state?.localization?.state === 'converging' ||
+      [...document.querySelectorAll('#log li')].findIndex((e) => /localization trusted/.test(e.textContent)) <
+      [...document.querySelectorAll('#log li')].findIndex((e) => /global localization started/.test(e.textContent)),
+    null, { timeout: waits.driveMs });
     assert.deepEqual(errors, [], 'console errors');
+  } catch (e) {
+    // What the page saw: the event log and the last localization state.
+    const entries = await page.evaluate(() => [...document.querySelectorAll('#log li')].map((li) => li.textContent));
+    console.log('log entries:\n' + entries.join('\n'));
+    console.log('localization:', JSON.stringify(await page.evaluate(() => window.safenav.model.state?.localization)));
+    throw e;
   } finally {
     await browser.close();
   }
