@@ -42,22 +42,24 @@ void LocalizationCore::set_map(const std::shared_ptr<const maps::OccupancyMap>& 
 }
 
 void LocalizationCore::set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy,
-                                double sigma_yaw) {
+                                double sigma_yaw, double not_before) {
   if (!mcl_) return;
+  not_before_ = not_before;
   mcl_->set_pose(map_pose, odom, sigma_xy, sigma_yaw);
   out_.last_update_odom = odom;
   refresh(true);
 }
 
-void LocalizationCore::global_localization(const Pose2& odom) {
+void LocalizationCore::global_localization(const Pose2& odom, double not_before) {
   if (!mcl_) return;
+  not_before_ = not_before;
   mcl_->global_localization(odom);
   out_.last_update_odom = odom;
   refresh(true);
 }
 
 bool LocalizationCore::use(const LocalizationInput& in) {
-  if (!mcl_) return false;
+  if (!mcl_ || in.stamp < not_before_) return false;
   const std::size_t n = static_cast<std::size_t>(std::clamp(in.beams, 0, int(in.ranges.size())));
   const controller::ScanView view{std::span<const float>(in.ranges.data(), n),
                                   in.angle_min,

@@ -5,6 +5,7 @@
 // threads here: LocalizationWorker (server/runtime) runs it on its own thread,
 // InlineLocalization within the caller's step.
 
+#include <cmath>
 #include <memory>
 
 #include "controller/pose.hpp"
@@ -23,10 +24,13 @@ class LocalizationCore {
   /// A new map: builds its likelihood field (allocates) and forgets the pose. A map without any
   /// cell the robot fits in leaves no filter (has_map false).
   void set_map(const std::shared_ptr<const maps::OccupancyMap>& map);
-  /// "2D pose estimate" (ignored without a map).
-  void set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy, double sigma_yaw);
+  /// "2D pose estimate" (ignored without a map). Scans stamped before `not_before` [s] are
+  /// ignored from now on: taken before the robot was placed (a simulated teleport, a map load)
+  /// while the command was on its way, their odometry belongs to the old place.
+  void set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy, double sigma_yaw,
+                double not_before = -INFINITY);
   /// Uniform spread over the map's free space (ignored without a map).
-  void global_localization(const Pose2& odom);
+  void global_localization(const Pose2& odom, double not_before = -INFINITY);
   /// One scan; true if the filter ran (output() changed).
   bool use(const LocalizationInput& in);
 
@@ -42,6 +46,7 @@ class LocalizationCore {
   std::uint64_t seed_;
   std::unique_ptr<localization::MonteCarloLocalizer> mcl_;
   LocalizationOutput out_;
+  double not_before_{-INFINITY};  ///< [s] inputs stamped earlier are ignored
 };
 
 }  // namespace safenav::server

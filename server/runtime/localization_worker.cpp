@@ -22,20 +22,22 @@ bool LocalizationWorker::set_map(std::shared_ptr<const maps::OccupancyMap> map) 
 }
 
 bool LocalizationWorker::set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy,
-                                  double sigma_yaw) {
+                                  double sigma_yaw, double not_before) {
   Command c;
   c.kind = Command::Kind::SetPose;
   c.pose = map_pose;
   c.odom = odom;
   c.sigma_xy = sigma_xy;
   c.sigma_yaw = sigma_yaw;
+  c.not_before = not_before;
   return commands_.push(std::move(c));
 }
 
-bool LocalizationWorker::global_localization(const Pose2& odom) {
+bool LocalizationWorker::global_localization(const Pose2& odom, double not_before) {
   Command c;
   c.kind = Command::Kind::Global;
   c.odom = odom;
+  c.not_before = not_before;
   return commands_.push(std::move(c));
 }
 
@@ -79,10 +81,10 @@ void LocalizationWorker::execute(const Command& c) {
       core_.set_map(c.map);
       break;
     case Command::Kind::SetPose:
-      core_.set_pose(c.pose, c.odom, c.sigma_xy, c.sigma_yaw);
+      core_.set_pose(c.pose, c.odom, c.sigma_xy, c.sigma_yaw, c.not_before);
       break;
     case Command::Kind::Global:
-      core_.global_localization(c.odom);
+      core_.global_localization(c.odom, c.not_before);
       break;
   }
   publish();

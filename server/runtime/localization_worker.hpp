@@ -8,6 +8,7 @@
 
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -36,9 +37,12 @@ class LocalizationWorker final : public LocalizationPort {
   /// A new map: the worker builds its field and forgets the pose (set one or spread).
   bool set_map(std::shared_ptr<const maps::OccupancyMap> map);
   /// "2D pose estimate": base_link at `map_pose` when odometry read `odom`.
-  bool set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy, double sigma_yaw);
+  /// Scans stamped before `not_before` [s, steady clock] are ignored afterwards (see
+  /// LocalizationCore::set_pose).
+  bool set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy, double sigma_yaw,
+                double not_before = -INFINITY);
   /// Global localization from a uniform spread over the map's free space.
-  bool global_localization(const Pose2& odom);
+  bool global_localization(const Pose2& odom, double not_before = -INFINITY);
 
   // --- Control thread: never waits.
   /// True if the filter would use a scan taken at `odom`, judged from the last output read.
@@ -64,6 +68,7 @@ class LocalizationWorker final : public LocalizationPort {
     Pose2 odom;
     double sigma_xy{0.0};
     double sigma_yaw{0.0};
+    double not_before{-INFINITY};
   };
   void run(std::stop_token stop);
   void execute(const Command& c);

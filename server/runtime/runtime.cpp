@@ -109,9 +109,11 @@ struct Runtime::Impl {
   /// Hands a pose estimate to the localization thread (σ NaN: the filter's defaults).
   bool estimate_pose(const Pose2& pose, const Pose2& odom, double sigma_xy, double sigma_yaw) {
     const auto& p = localization->params();
-    return localization->set_pose(pose, odom,
-                                  std::isfinite(sigma_xy) ? sigma_xy : p.initial_sigma_xy,
-                                  std::isfinite(sigma_yaw) ? sigma_yaw : p.initial_sigma_yaw);
+    // Scans taken before now saw the robot before this estimate (in simulation: before it was
+    // placed there), with odometry of the old place: the filter must not use them.
+    return localization->set_pose(
+        pose, odom, std::isfinite(sigma_xy) ? sigma_xy : p.initial_sigma_xy,
+        std::isfinite(sigma_yaw) ? sigma_yaw : p.initial_sigma_yaw, steady_now());
   }
   Reply localization_command(const Command& cmd);
   Reply execute(const Command& cmd);
@@ -388,7 +390,7 @@ Reply Runtime::Impl::localization_command(const Command& cmd) {
   }
   const Pose2 odom = odometry_now();
   if (cmd.op == Op::GlobalLocalization) {
-    if (!localization->global_localization(odom)) {
+    if (!localization->global_localization(odom, steady_now())) {
       return Reply::refused(ErrorCode::Busy, "the localization thread is busy: retry shortly");
     }
     return Reply::accepted({{"particles", localization->params().global_particles}});
