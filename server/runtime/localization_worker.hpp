@@ -3,10 +3,12 @@
 // likelihood field, takes (odometry, scan) pairs from the control thread and publishes the
 // newest estimate. The control thread only uses the try_ forms (offer, try_latest), so it never
 // waits on the filter; inputs offered while the worker is busy are dropped and counted.
-// Not yet wired into Runtime / Navigator (docs/localization.md "Open").
+// The filter and its bookkeeping are server/nav/localization_core (shared with the offline
+// runner's InlineLocalization); this class only adds the thread and the hand-off.
 
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -16,6 +18,7 @@
 #include "localization/localization_params.hpp"
 #include "localization/monte_carlo_localizer.hpp"
 #include "maps/occupancy_map.hpp"
+#include "server/nav/localization_core.hpp"
 #include "server/nav/localization_port.hpp"
 #include "server/nav/mailbox.hpp"
 
@@ -34,9 +37,12 @@ class LocalizationWorker final : public LocalizationPort {
   /// A new map: the worker builds its field and forgets the pose (set one or spread).
   bool set_map(std::shared_ptr<const maps::OccupancyMap> map);
   /// "2D pose estimate": base_link at `map_pose` when odometry read `odom`.
-  bool set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy, double sigma_yaw);
+  /// Scans stamped before `not_before` [s, steady clock] are ignored afterwards (see
+  /// LocalizationCore::set_pose).
+  bool set_pose(const Pose2& map_pose, const Pose2& odom, double sigma_xy, double sigma_yaw,
+                double not_before = -INFINITY);
   /// Global localization from a uniform spread over the map's free space.
-  bool global_localization(const Pose2& odom);
+  bool global_localization(const Pose2& odom, double not_before = -INFINITY);
 
   // --- Control thread: never waits.
   /// True if the filter would use a scan taken at `odom`, judged from the last output read.
@@ -52,7 +58,7 @@ class LocalizationWorker final : public LocalizationPort {
   bool try_latest(std::uint64_t* seen, LocalizationOutput* out) const override;
   std::uint64_t dropped_inputs() const { return dropped_.load(std::memory_order_relaxed); }
 
-  const localization::LocalizationParams& params() const override { return params_; }
+  const localization::LocalizationParams& params() const override { return core_.params(); }
 
  private:
   struct Command {
@@ -62,21 +68,17 @@ class LocalizationWorker final : public LocalizationPort {
     Pose2 odom;
     double sigma_xy{0.0};
     double sigma_yaw{0.0};
+    double not_before{-INFINITY};
   };
   void run(std::stop_token stop);
   void execute(const Command& c);
-  void use(const LocalizationInput& in);
   void publish();
 
-  localization::LocalizationParams params_;
-  std::uint64_t seed_;
   BoundedQueue<Command, 8> commands_;
   BoundedQueue<LocalizationInput, 1> inputs_;
   std::atomic<std::uint64_t> dropped_{0};
 
-  // Worker thread only.
-  std::unique_ptr<localization::MonteCarloLocalizer> mcl_;
-  LocalizationOutput current_;
+  LocalizationCore core_;  // worker thread only, once the thread runs
 
   mutable std::mutex out_mutex_;
   LocalizationOutput out_;  // GUARDED_BY(out_mutex_)

@@ -43,6 +43,10 @@ const std::vector<AccessRule>& table() {
       {lease_decline, "lease_decline", false, {kOperator, kViewer, kTuner}, LeaseRule::none, false},
       // Recording writes files on the robot's disk but never moves it: an operator, no lease.
       {record, "record", false, {kOperator}, LeaseRule::none, false},
+      // A trusted estimate resumes a goal paused for localization: motion-affecting, like
+      // set_initial_pose.
+      {set_pose_estimate, "set_pose_estimate", false, {kOperator}, LeaseRule::holder, false},
+      {global_localization, "global_localization", false, {kOperator}, LeaseRule::holder, false},
   };
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (static_cast<std::size_t>(rows[i].op) != i) {
