@@ -19,7 +19,8 @@ add_library(safenav_maps STATIC
   roadmap_planner.cpp
   roadmap_repair.cpp
   roadmap_query.cpp
-  route_smoothing.cpp)
+  route_smoothing.cpp
+  start_escape.cpp)
 target_link_libraries(safenav_maps
   PUBLIC safenav_controller
   PRIVATE ${OpenCV_LIBS} yaml-cpp ${OMPL_LIBRARIES} Threads::Threads)

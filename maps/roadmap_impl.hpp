@@ -65,19 +65,15 @@ struct RoadmapPlanner::Impl {
   ompl::base::SpaceInformationPtr query_si;
 
   void build(std::stop_token stop);
-  PlanResult plan(Pose2 start, Pose2 goal, std::stop_token stop) const;
-  /// For a start inside the band robot_radius + z_safe .. required clearance: the nearest
-  /// route-valid cell centre reachable by a short straight step that does not approach any
-  /// obstacle; nothing for any other start.
-  std::optional<Point2> escape_from_band(Pose2 start) const;
+  PlanResult plan(Pose2 start, Pose2 goal, const AvoidZone& avoid, std::stop_token stop) const;
 
   using clock = std::chrono::steady_clock;
   /// (milestone, length [m]) links of the start or the goal into the roadmap.
   using Links = std::vector<std::pair<std::uint32_t, double>>;
   enum class SearchStatus { Found, NoPath, Timeout, Cancelled };
   SearchStatus search_roadmap(Point2 s, Point2 g, const Links& start_links, const Links& goal_links,
-                              clock::time_point deadline, const std::stop_token& stop,
-                              std::vector<Point2>* route) const;
+                              const AvoidZone& avoid, clock::time_point deadline,
+                              const std::stop_token& stop, std::vector<Point2>* route) const;
 };
 
 /// False if the cell under one of the points at 1/8, 2/8 .. 7/8 of a..b (midpoint first) is not

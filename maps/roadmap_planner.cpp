@@ -351,7 +351,12 @@ RoadmapPlanner::RoadmapPlanner(RoadmapPlanner&&) noexcept = default;
 RoadmapPlanner& RoadmapPlanner::operator=(RoadmapPlanner&&) noexcept = default;
 
 PlanResult RoadmapPlanner::plan(Pose2 start, Pose2 goal, std::stop_token stop) const {
-  return impl_->plan(start, goal, std::move(stop));
+  return impl_->plan(start, goal, AvoidZone{}, std::move(stop));
+}
+
+PlanResult RoadmapPlanner::plan(Pose2 start, Pose2 goal, const AvoidZone& avoid,
+                                std::stop_token stop) const {
+  return impl_->plan(start, goal, avoid, std::move(stop));
 }
 
 const BuildReport& RoadmapPlanner::build_report() const { return impl_->report; }

@@ -116,6 +116,18 @@ struct RoadmapEdge {
   EdgeValidity validity{EdgeValidity::Unchecked};
 };
 
+/// A place one query's route should keep away from: where the robot stalled (issue #15's
+/// recovery escalation re-plans with it). Roadmap edges passing within `radius` [m] of
+/// `centre` cost `penalty` (>= 1) times their length; an infinite penalty leaves them out, and
+/// if no roadmap route then remains, the query answers as if there were no zone (the same
+/// route as before is better than none). radius <= 0: no zone.
+struct AvoidZone {
+  Point2 centre;
+  double radius{0.0};   ///< [m]
+  double penalty{1.0};  ///< [-] length factor of edges through the zone
+  bool active() const { return radius > 0.0 && penalty > 1.0; }
+};
+
 /// A PRM roadmap over one map and one required clearance. Construction builds the roadmap (can
 /// take a second on big maps: run it on a worker thread; it touches no shared state and stops
 /// promptly when `stop` is triggered). plan() is const and thread safe: several threads may query
@@ -134,6 +146,8 @@ class RoadmapPlanner {
 
   /// A route from start to goal; the start's heading is not constrained (the controller turns).
   PlanResult plan(Pose2 start, Pose2 goal, std::stop_token stop = {}) const;
+  /// The same with the roadmap edges through `avoid` cost-raised or left out (see AvoidZone).
+  PlanResult plan(Pose2 start, Pose2 goal, const AvoidZone& avoid, std::stop_token stop = {}) const;
 
   const BuildReport& build_report() const;
   const PlannerConfig& config() const;

@@ -17,6 +17,7 @@
 #include "maps/grid_route.hpp"
 #include "maps/roadmap_impl.hpp"
 #include "maps/route_smoothing.hpp"
+#include "maps/start_escape.hpp"
 
 namespace safenav::maps {
 namespace {
@@ -32,6 +33,9 @@ constexpr std::size_t kLinksKept = 6;
 /// map), at the price of a roadmap path up to this factor longer than the shortest one before
 /// the simplifier shortens it.
 constexpr double kHeuristicWeight = 1.5;
+/// [m] Farthest a start off the route cells is led to reach them (maps/start_escape.hpp): more
+/// than the route clearance, so any start in free space beside a passage wide enough finds it.
+constexpr double kMaxEscape = 3.0;
 
 std::string format(const char* fmt, auto... args) {
   char buf[256];
@@ -48,6 +52,21 @@ std::string where(const char* name, double x, double y) {
 double distance(Point2 a, Point2 b) {
   const double dx = a.x - b.x, dy = a.y - b.y;
   return std::sqrt(dx * dx + dy * dy);
+}
+
+/// Distance [m] from p to the segment a-b.
+double distance_to_segment(Point2 p, Point2 a, Point2 b) {
+  const double dx = b.x - a.x, dy = b.y - a.y, l2 = dx * dx + dy * dy;
+  const double u = l2 > 0 ? std::clamp(((p.x - a.x) * dx + (p.y - a.y) * dy) / l2, 0.0, 1.0) : 0.0;
+  return distance(p, {a.x + u * dx, a.y + u * dy});
+}
+
+/// Smallest distance [m] from p to the polyline.
+double distance_to_route(Point2 p, const std::vector<Point2>& route) {
+  double d = route.empty() ? INFINITY : distance(p, route.front());
+  for (std::size_t i = 1; i < route.size(); ++i)
+    d = std::min(d, distance_to_segment(p, route[i - 1], route[i]));
+  return d;
 }
 
 /// OMPL's PathSimplifier draws its shortcuts from an RNG seeded by a process-wide generator (a
@@ -126,7 +145,7 @@ class QuaternaryHeap {
 // validity is not known yet (LazyPRM) are checked when the search first pops the vertex they
 // lead to, so one pass suffices and only edges the search actually uses are checked.
 RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
-    Point2 s, Point2 g, const Links& start_links, const Links& goal_links,
+    Point2 s, Point2 g, const Links& start_links, const Links& goal_links, const AvoidZone& avoid,
     clock::time_point deadline, const std::stop_token& stop, std::vector<Point2>* route) const {
   const auto n = static_cast<std::uint32_t>(vertices.size());
   const std::uint32_t S = n, G = n + 1;
@@ -154,7 +173,13 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
     }
   };
   QuaternaryHeap<Entry> open(4 * std::size_t{n} + 64);
+  const bool zone = avoid.active();
   auto push = [&](std::uint32_t from, std::uint32_t to, double len, std::uint32_t edge) {
+    if (zone && distance_to_segment(avoid.centre, point_of(from), point_of(to)) < avoid.radius) {
+      // The start's own links are only cost-raised: a start at the zone's edge must leave it.
+      if (std::isinf(avoid.penalty) && from != S) return;
+      len *= std::isinf(avoid.penalty) ? 1e3 : avoid.penalty;
+    }
     const double c = cost[from] + len;
     // Strictly cheaper only: an equal-cost entry must stay to compete in the total order.
     if (closed[to] || c > cost[to]) return;
@@ -204,48 +229,8 @@ RoadmapPlanner::Impl::SearchStatus RoadmapPlanner::Impl::search_roadmap(
   return SearchStatus::Found;
 }
 
-std::optional<Point2> RoadmapPlanner::Impl::escape_from_band(Pose2 start) const {
-  if (!std::isfinite(start.x) || !std::isfinite(start.y)) return std::nullopt;
-  const GridFrame& frame = space->frame();
-  int col = 0, row = 0;
-  if (!frame.world_to_cell(start.x, start.y, &col, &row)) return std::nullopt;
-  if (clearance->state_at(col, row) != CellState::Free) return std::nullopt;
-  const double here = clearance->clearance(start.x, start.y);
-  const double need = config.required_clearance();
-  // Only the band between the controller's clearance and the route's: a start closer than
-  // robot_radius + z_safe is a real fault, not a planning matter.
-  if (!(here >= config.robot_radius + config.z_safe - frame.resolution)) return std::nullopt;
-  const double reach = need - here + 2.0 * frame.resolution;
-  const int cells = static_cast<int>(std::ceil(reach / frame.resolution));
-  const Point2 s{start.x, start.y};
-  std::optional<Point2> best;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (int dr = -cells; dr <= cells; ++dr) {
-    for (int dc = -cells; dc <= cells; ++dc) {
-      const int c = col + dc, r = row + dr;
-      if (!frame.contains(c, r) || !space->valid_cell(c, r)) continue;
-      const Point2 p = frame.grid_to_world(c + 0.5, r + 0.5);
-      const double d = distance(s, p);
-      if (d > reach || d >= best_d) continue;
-      // The step must not approach an obstacle: clearance along it stays at the start's
-      // (within a cell's discretisation of the field).
-      bool keeps = true;
-      const int samples = 1 + static_cast<int>(std::ceil(d / (0.25 * frame.resolution)));
-      for (int k = 1; keeps && k <= samples; ++k) {
-        const double f = static_cast<double>(k) / samples;
-        const double x = s.x + f * (p.x - s.x), y = s.y + f * (p.y - s.y);
-        keeps = clearance->clearance(x, y) >= here - 0.5 * frame.resolution;
-      }
-      if (keeps) {
-        best = p;
-        best_d = d;
-      }
-    }
-  }
-  return best;
-}
-
-PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token stop) const {
+PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, const AvoidZone& avoid,
+                                      std::stop_token stop) const {
   const auto t0 = clock::now();
   const auto deadline = t0 + std::chrono::duration_cast<clock::duration>(
                                  std::chrono::duration<double>(config.query_time_limit));
@@ -286,21 +271,39 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
                clearance->clearance_at(col, row), need, config.robot_radius, config.z_safe,
                config.margin);
   };
-  // The controller keeps robot_radius + z_safe from obstacles, the route wants + margin more:
-  // a robot that has just avoided something may stand in that band. Plan from the nearest
-  // route-valid point a short straight step away that does not approach any obstacle, rather
-  // than refusing to replan exactly when replanning is needed.
-  std::optional<Point2> escape;
-  if (auto why = invalid_reason(start, "start")) {
-    escape = escape_from_band(start);
-    if (!escape) return finish(PlanStatus::InvalidStart, *why);
+  // A start off the route-valid cells (the controller keeps only robot_radius + z_safe, and on
+  // the real base the pose estimate drifts from the true pose) is planned from, not refused:
+  // the route begins with an escape that never gets nearer an obstacle than the start is
+  // (maps/start_escape.hpp). Only a start outside the map or in a blocking cell is refused.
+  const auto start_why = invalid_reason(start, "start");
+  int start_col = 0, start_row = 0;
+  const bool start_free = std::isfinite(start.x) && std::isfinite(start.y) &&
+                          space->frame().world_to_cell(start.x, start.y, &start_col, &start_row) &&
+                          clearance->state_at(start_col, start_row) == CellState::Free;
+  if (start_why && !start_free) return finish(PlanStatus::InvalidStart, *start_why);
+  const auto goal_why = invalid_reason(goal, "goal");
+  std::vector<Point2> escape;  // start .. first route-valid point, when the start is not one
+  if (start_why) {
+    // Toward the goal's region first; else any region, so that a start beside another region
+    // is told "not connected" rather than "bad start".
+    if (!goal_why) {
+      escape =
+          escape_path(*space, {start.x, start.y}, space->component(goal.x, goal.y), kMaxEscape);
+    }
+    if (escape.empty()) escape = escape_path(*space, {start.x, start.y}, -1, kMaxEscape);
+    if (escape.empty()) {
+      return finish(PlanStatus::InvalidStart,
+                    *start_why + format(", and no way to the route clearance within %.1f m "
+                                        "keeps at least that far from obstacles",
+                                        kMaxEscape));
+    }
   }
-  if (auto why = invalid_reason(goal, "goal")) return finish(PlanStatus::InvalidGoal, *why);
+  if (goal_why) return finish(PlanStatus::InvalidGoal, *goal_why);
   if (!std::isfinite(goal.yaw))
     return finish(PlanStatus::InvalidGoal, "goal heading is not finite");
   if (stop.stop_requested()) return finish(PlanStatus::Cancelled, "route request cancelled");
 
-  const Point2 s = escape ? *escape : Point2{start.x, start.y};
+  const Point2 s = escape.empty() ? Point2{start.x, start.y} : escape.back();
   const Point2 g{goal.x, goal.y};
   if (space->component(s.x, s.y) != space->component(g.x, g.y)) {
     return finish(PlanStatus::Unreachable,
@@ -312,7 +315,10 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
   }
 
   std::vector<Point2> route;
-  if (space->valid_segment(s, g)) {
+  const bool zone = avoid.active() && std::isfinite(avoid.centre.x) &&
+                    std::isfinite(avoid.centre.y) && std::isfinite(avoid.radius);
+  if (space->valid_segment(s, g) &&
+      (!zone || distance_to_segment(avoid.centre, s, g) >= avoid.radius)) {
     route = {s, g};
   } else {
     // Link start and goal to nearby milestones they can see.
@@ -360,7 +366,14 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
 
     bool roadmap_missed = start_links.empty() || goal_links.empty();
     if (!roadmap_missed) {
-      switch (search_roadmap(s_link, g_link, start_links, goal_links, deadline, stop, &route)) {
+      auto status = search_roadmap(s_link, g_link, start_links, goal_links,
+                                   zone ? avoid : AvoidZone{}, deadline, stop, &route);
+      if (status == SearchStatus::NoPath && zone && std::isinf(avoid.penalty)) {
+        // Nothing on the roadmap avoids the zone: the way through it is better than none.
+        status = search_roadmap(s_link, g_link, start_links, goal_links, AvoidZone{}, deadline,
+                                stop, &route);
+      }
+      switch (status) {
         case SearchStatus::Found:
           route.insert(route.begin(), head.begin(), head.end());
           route.insert(route.end(), tail.begin(), tail.end());
@@ -426,14 +439,20 @@ PlanResult RoadmapPlanner::Impl::plan(Pose2 start, Pose2 goal, std::stop_token s
     for (std::size_t i = 1; shorter_ok && i < shorter.size(); ++i) {
       shorter_ok = space->valid_segment(shorter[i - 1], shorter[i]);
     }
+    // Shortcuts must not cut back through the zone the search went round.
+    if (shorter_ok && zone && distance_to_route(avoid.centre, shorter) < avoid.radius &&
+        distance_to_route(avoid.centre, route) >= avoid.radius) {
+      shorter_ok = false;
+    }
     if (shorter_ok) route = std::move(shorter);
   }
   if (config.preferred_clearance > need) {
-    const std::size_t room = static_cast<std::size_t>(config.max_waypoints) - (escape ? 1 : 0);
+    const std::size_t room =
+        static_cast<std::size_t>(config.max_waypoints) - (escape.empty() ? 0 : escape.size() - 1);
     route = smooth_route(*space, route, config.preferred_clearance, room);
   }
 
-  if (escape) route.insert(route.begin(), Point2{start.x, start.y});
+  if (!escape.empty()) route.insert(route.begin(), escape.begin(), escape.end() - 1);
 
   // Headings: each waypoint faces the next one; the last is the goal pose itself.
   std::vector<Point2> pts;

@@ -54,7 +54,8 @@ struct Options {
   double carrot{NAN};          // [m] carrot look-ahead (NaN: the Navigator's default)
   fs::path draw_dir;           // failed runs drawn here (map, routes, trajectory)
   bool verbose{false};
-  bool ideal_sim{false};  // --ideal-sim: no delay, exact odometry (default: the real base)
+  bool ideal_sim{false};       // --ideal-sim: no delay, exact odometry (default: the real base)
+  bool exact_odometry{false};  // --exact-odometry: the real base without odometry drift
 };
 
 [[noreturn]] void usage(const char* why) {
@@ -62,7 +63,7 @@ struct Options {
                "%s\nusage: safenav-arrival [--maps-dir D] [--families real,office,hall,floor] "
                "[--seeds 101,102,103] [--pairs N] [--floor-pairs N] [--floor-side CELLS] "
                "[--sim-seed S] [--only NAME] [--json FILE] [--params JSON] [--min-reached PCT] "
-               "[--carrot M] [--smooth M] [--draw-failures DIR] [--ideal-sim] "
+               "[--carrot M] [--smooth M] [--draw-failures DIR] [--ideal-sim] [--exact-odometry] "
                "[--verbose]\n",
                why);
   std::exit(2);
@@ -117,6 +118,8 @@ Options parse(int argc, char** argv) {
       o.verbose = true;
     else if (a == "--ideal-sim")
       o.ideal_sim = true;
+    else if (a == "--exact-odometry")
+      o.exact_odometry = true;
     else
       usage(("unknown option " + a).c_str());
   }
@@ -201,6 +204,7 @@ MapResult run_map(const std::string& name, const std::string& family, const maps
     opt.planner = planner;
     opt.carrot_lookahead = o.carrot;
     opt.ideal_sim = o.ideal_sim;
+    opt.exact_odometry = o.exact_odometry;
     opt.record_trace = !o.draw_dir.empty();
     const server::MissionReport rep = server::run_offline(mission, map, opt);
     Run run;

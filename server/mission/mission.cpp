@@ -247,6 +247,8 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   // The ideal base applies a command at once: predicting over a delay it does not have would
   // only make the comparison unfair.
   if (options.ideal_sim) params.controller.actuation_delay = 0.0;
+  if (options.exact_odometry && !options.ideal_sim)
+    sim.odometry_noise = hardware::sim::SimulationConfig::ideal().odometry_noise;
   sim.robot_radius = params.controller.robot_radius;
   sim.laser_mount = options.laser_mount;
   sim.laser = laser_geometry(options.laser_model);

@@ -133,6 +133,10 @@ struct OfflineOptions {
   /// every safety figure is stated for); true = SimulationConfig::ideal() (no delay, exact
   /// odometry, instantaneous scans), for comparisons.
   bool ideal_sim{false};
+  /// The real base's delay, lag and laser timing, but odometry that is the true pose (what a
+  /// working localization would give the Navigator): separates drift from the rest when
+  /// measuring arrival. Ignored with ideal_sim.
+  bool exact_odometry{false};
   /// MCAP recording of the run (every cycle's frame, the map, events, goals and parameter
   /// steps), time stamped `record_epoch_ns` + simulated time. Null = none.
   recording::Recorder* recorder{nullptr};

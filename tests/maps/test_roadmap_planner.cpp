@@ -262,9 +262,8 @@ TEST(RoadmapPlanner, InvalidStartAndGoalSayWhy) {
     const char* why;
   };
   const Case cases[] = {
-      {{6.05, 5.05, 0.0}, "inside an obstacle"},         // cell (60, 50)
-      {{5.05, 5.05, 0.0}, "unknown"},                    // cell (50, 50)
-      {{12.15, 5.0, 0.0}, "from the nearest obstacle"},  // cell next to the room wall
+      {{6.05, 5.05, 0.0}, "inside an obstacle"},  // cell (60, 50)
+      {{5.05, 5.05, 0.0}, "unknown"},             // cell (50, 50)
       {{-1.0, 5.0, 0.0}, "outside the map"},
       {{NAN, 5.0, 0.0}, "not a finite number"},
   };
@@ -279,7 +278,12 @@ TEST(RoadmapPlanner, InvalidStartAndGoalSayWhy) {
     EXPECT_THAT(g.message, HasSubstr("goal"));
     EXPECT_THAT(g.message, HasSubstr(c.why));
   }
-  EXPECT_THAT(planner.plan({12.15, 5.0, 0.0}, ok).message, HasSubstr("needs 0.33 m"));
+  // A goal closer to a wall than the route clearance is refused (a start there is planned
+  // from: StartOffTheRouteCells... below).
+  const PlanResult near_wall = planner.plan(ok, {12.15, 5.0, 0.0});  // cell next to the wall
+  EXPECT_EQ(near_wall.status, PlanStatus::InvalidGoal);
+  EXPECT_THAT(near_wall.message, HasSubstr("from the nearest obstacle"));
+  EXPECT_THAT(near_wall.message, HasSubstr("needs 0.33 m"));
   EXPECT_EQ(planner.plan(ok, {4.0, 3.0, NAN}).status, PlanStatus::InvalidGoal);
 }
 
@@ -308,8 +312,69 @@ TEST(RoadmapPlanner, StartInsideTheRouteMarginStepsStraightAwayFromTheObstacle) 
     EXPECT_TRUE(oracle.free_segment({a.x, a.y}, {b.x, b.y}, &bad))
         << "segment " << i << " blocked at (" << bad.x << ", " << bad.y << ")";
   }
-  // Closer than robot_radius + z_safe is a fault, not a planning matter.
-  EXPECT_EQ(planner.plan({12.2, 5.0, 0.0}, goal).status, PlanStatus::InvalidStart);
+}
+
+/// Distance [m] from (x, y) to the nearest blocking cell's centre, less half a cell, by brute
+/// force over every cell (an oracle independent of the clearance field).
+double brute_clearance(const OccupancyMap& map, double x, double y) {
+  double best = INFINITY;
+  const double h = map.resolution();
+  for (int r = 0; r < map.height(); ++r) {
+    for (int c = 0; c < map.width(); ++c) {
+      if (map.at(c, r) == CellState::Free) continue;
+      best = std::min(best, std::hypot((c + 0.5) * h - x, (r + 0.5) * h - y) - 0.5 * h);
+    }
+  }
+  return best;
+}
+
+TEST(RoadmapPlanner, StartOffTheRouteCellsEscapesWithoutGettingNearerAnObstacle) {
+  // On the real base the pose estimate drifts: a re-plan may start anywhere in free space,
+  // even closer to a mapped wall than robot_radius + z_safe. It must be planned from (never
+  // refused): the route starts where the robot stands and leads onto the route-valid cells
+  // without getting nearer any obstacle than the start is.
+  const OccupancyMap map = closed_room_map();
+  const RoadmapPlanner planner(map, test_config());
+  const Oracle oracle(map, planner.config().required_clearance());
+  const double h = map.resolution();
+  const Pose2 goal{17.0, 7.0, 1.0};
+  for (const Pose2 start : {Pose2{12.15, 5.0, 0.0}, Pose2{12.2, 5.0, 0.0}, Pose2{12.25, 2.2, 0.0},
+                            Pose2{17.85, 7.85, 0.0}}) {
+    SCOPED_TRACE(::testing::Message() << "start " << start.x << ", " << start.y);
+    ASSERT_FALSE(oracle.free_point(start.x, start.y));
+    const PlanResult res = planner.plan(start, goal);
+    ASSERT_EQ(res.status, PlanStatus::Exact) << res.message;
+    EXPECT_DOUBLE_EQ(res.waypoints[0].x, start.x);
+    EXPECT_DOUBLE_EQ(res.waypoints[0].y, start.y);
+    const double floor = brute_clearance(map, start.x, start.y) - h;  // a cell of discretisation
+    std::size_t first_valid = 0;
+    while (first_valid < res.waypoints.size() &&
+           !oracle.free_point(res.waypoints[first_valid].x, res.waypoints[first_valid].y)) {
+      ++first_valid;
+    }
+    ASSERT_LT(first_valid, res.waypoints.size()) << "the route never reaches the route cells";
+    double escape_length = 0.0;
+    for (std::size_t i = 1; i <= first_valid; ++i) {
+      const Pose2 a = res.waypoints[i - 1], b = res.waypoints[i];
+      escape_length += std::hypot(b.x - a.x, b.y - a.y);
+      for (int k = 0; k <= 20; ++k) {
+        const double u = k / 20.0;
+        EXPECT_GE(brute_clearance(map, a.x + u * (b.x - a.x), a.y + u * (b.y - a.y)), floor)
+            << "escape segment " << i << " nears an obstacle";
+      }
+    }
+    EXPECT_LE(escape_length, 0.6);  // 0.33 m of clearance to gain: a short way out
+    for (std::size_t i = first_valid + 1; i < res.waypoints.size(); ++i) {
+      Point2 bad{};
+      const Pose2 a = res.waypoints[i - 1], b = res.waypoints[i];
+      EXPECT_TRUE(oracle.free_segment({a.x, a.y}, {b.x, b.y}, &bad))
+          << "segment " << i << " blocked at (" << bad.x << ", " << bad.y << ")";
+    }
+  }
+  // Beside the room's wall but the goal outside: "not connected", not a bad start.
+  EXPECT_EQ(planner.plan({12.15, 5.0, 0.0}, {3.0, 3.0, 0.0}).status, PlanStatus::Unreachable);
+  // In a blocking cell it is still a fault.
+  EXPECT_EQ(planner.plan({12.05, 5.0, 0.0}, goal).status, PlanStatus::InvalidStart);
 }
 
 TEST(RoadmapPlanner, ConfigErrorsNameTheField) {
@@ -707,6 +772,68 @@ TEST(RoadmapPlanner, LazyPrmJoinsRoomsWhoseUncheckedEdgesCrossTheWall) {
   // an end stay unchecked, for the queries to check (23 on these 20 roadmaps).
   EXPECT_GT(unchecked_through_wall, 10);
   EXPECT_LT(unchecked_through_wall, through_wall / 4);
+}
+
+/// 12 x 8 m room (res 0.1) with a 2 x 2 m box in the middle: two ways round it.
+OccupancyMap box_room_map() {
+  const int w = 120, h = 80;
+  std::vector<CellState> cells(static_cast<std::size_t>(w) * h, CellState::Free);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const bool wall = r == 0 || c == 0 || r == h - 1 || c == w - 1;
+      const bool box = c >= 50 && c < 70 && r >= 30 && r < 50;
+      if (wall || box) cells[static_cast<std::size_t>(r) * w + c] = CellState::Occupied;
+    }
+  }
+  return OccupancyMap::from_cells(cells, w, h, 0.1);
+}
+
+/// Signed side [m] on which the route passes the box at x = 6 (> 0: above it).
+double side_at_box(const PlanResult& res) {
+  for (std::size_t i = 1; i < res.waypoints.size(); ++i) {
+    const Pose2 a = res.waypoints[i - 1], b = res.waypoints[i];
+    if ((a.x - 6.0) * (b.x - 6.0) <= 0.0 && a.x != b.x) {
+      return a.y + (6.0 - a.x) / (b.x - a.x) * (b.y - a.y) - 4.0;
+    }
+  }
+  return 0.0;
+}
+
+TEST(RoadmapPlanner, AvoidZoneSendsTheRouteRoundTheOtherSide) {
+  // The recovery's "try the other side": a re-plan with the stall spot's edges left out (or
+  // made dear) goes round the box the other way; a zone nothing avoids changes nothing.
+  const OccupancyMap map = box_room_map();
+  const RoadmapPlanner planner(map, test_config());
+  const Oracle oracle(map, planner.config().required_clearance());
+  const Pose2 start{1.5, 4.0, 0.0}, goal{10.5, 4.2, 0.0};
+  const PlanResult plain = planner.plan(start, goal);
+  ASSERT_EQ(plain.status, PlanStatus::Exact) << plain.message;
+  const double side = side_at_box(plain);
+  ASSERT_GT(std::abs(side), 1.0) << "the plain route must pass beside the box";
+  // The stall spot: where the plain route passes the box.
+  const Point2 spot{6.0, 4.0 + side};
+  for (const double penalty : {double{INFINITY}, 20.0}) {
+    SCOPED_TRACE(::testing::Message() << "penalty " << penalty);
+    const PlanResult other = planner.plan(start, goal, AvoidZone{spot, 0.8, penalty});
+    ASSERT_EQ(other.status, PlanStatus::Exact) << other.message;
+    EXPECT_LT(side_at_box(other) * side, 0.0) << "still on the stalled side";
+    for (std::size_t i = 1; i < other.waypoints.size(); ++i) {
+      Point2 bad{};
+      const Pose2 a = other.waypoints[i - 1], b = other.waypoints[i];
+      EXPECT_TRUE(oracle.free_segment({a.x, a.y}, {b.x, b.y}, &bad))
+          << "segment " << i << " blocked at (" << bad.x << ", " << bad.y << ")";
+    }
+  }
+  // A zone covering the goal itself cannot be avoided: the route is still found.
+  const PlanResult through = planner.plan(start, goal, AvoidZone{{10.5, 4.2}, 1.0, INFINITY});
+  EXPECT_EQ(through.status, PlanStatus::Exact) << through.message;
+  // An inactive zone is the plain query.
+  const PlanResult none = planner.plan(start, goal, AvoidZone{spot, 0.0, INFINITY});
+  ASSERT_EQ(none.waypoints.size(), plain.waypoints.size());
+  for (std::size_t i = 0; i < none.waypoints.size(); ++i) {
+    EXPECT_DOUBLE_EQ(none.waypoints[i].x, plain.waypoints[i].x);
+    EXPECT_DOUBLE_EQ(none.waypoints[i].y, plain.waypoints[i].y);
+  }
 }
 
 }  // namespace
