@@ -8,6 +8,7 @@
 // "Arrival".
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -64,6 +65,7 @@ struct Options {
                "[--seeds 101,102,103] [--pairs N] [--floor-pairs N] [--floor-side CELLS] "
                "[--sim-seed S] [--only NAME] [--json FILE] [--params JSON] [--min-reached PCT] "
                "[--carrot M] [--smooth M] [--draw-failures DIR] [--ideal-sim] [--exact-odometry] "
+               ""
                "[--verbose]\n",
                why);
   std::exit(2);
@@ -239,13 +241,15 @@ MapResult run_map(const std::string& name, const std::string& family, const maps
 
 struct Row {
   int n{0}, reached{0}, violations{0}, collisions{0}, recoveries{0}, in_bound{0};
+  std::array<int, 3> helped{};    // recoveries after which the robot got past, by step
+  double median_true_error{NAN};  // [m] true position to goal at arrival (reached runs)
   double med_t{NAN}, p90_t{NAN}, med_ratio{NAN}, med_over_bound{NAN}, med_len_ratio{NAN};
   std::map<std::string, int> ends;
 };
 
 Row summarise(const std::vector<const Run*>& runs, double v_max) {
   Row row;
-  std::vector<double> times, ratios, over, lens;
+  std::vector<double> times, ratios, over, lens, errors;
   for (const Run* r : runs) {
     ++row.n;
     const bool ok = r->goal.result == "reached" && !r->collision;
@@ -253,6 +257,8 @@ Row summarise(const std::vector<const Run*>& runs, double v_max) {
     row.violations += r->goal.violations;
     row.collisions += r->collision ? 1 : 0;
     row.recoveries += r->goal.recoveries;
+    for (std::size_t k = 0; k < row.helped.size(); ++k)
+      row.helped[k] += r->goal.recoveries_helped[k];
     const std::string why = reason(*r);
     if (why != "reached") ++row.ends[why];
     const double ideal = r->pair.shortest / v_max;
@@ -261,6 +267,7 @@ Row summarise(const std::vector<const Run*>& runs, double v_max) {
       ratios.push_back(r->goal.time_s / ideal);
       lens.push_back(r->goal.path_length_m / r->pair.shortest);
       row.in_bound += r->goal.time_s <= r->bound ? 1 : 0;
+      errors.push_back(r->goal.true_goal_error_m);
     }
     over.push_back(ok ? r->goal.time_s / r->bound : INFINITY);
   }
@@ -269,6 +276,7 @@ Row summarise(const std::vector<const Run*>& runs, double v_max) {
   row.med_ratio = quantile(ratios, 0.5);
   row.med_over_bound = quantile(over, 0.5);
   row.med_len_ratio = quantile(lens, 0.5);
+  row.median_true_error = quantile(errors, 0.5);
   return row;
 }
 
@@ -398,7 +406,12 @@ int main(int argc, char** argv) {
   print_header();
   for (const auto& [family, runs] : by_family)
     print_row("**" + family + "**", "", summarise(runs, v_max));
-  print_row("**all**", "", summarise(all, v_max));
+  const Row total = summarise(all, v_max);
+  print_row("**all**", "", total);
+  std::printf(
+      "\nrecoveries that got the robot past its stall, by step: re-plan %d, back-off + avoid %d, "
+      "back-off + other side %d (of %d); median true distance to the goal at arrival %.3f m\n",
+      total.helped[0], total.helped[1], total.helped[2], total.recoveries, total.median_true_error);
   std::printf(
       "\nsimulated %.0f s in %.1f s wall, %.1f s CPU: %.0fx real time by the wall clock, %.0fx by "
       "CPU (missions only)\n",
@@ -417,6 +430,8 @@ int main(int argc, char** argv) {
                      {"time_s", run.goal.time_s},
                      {"path_m", run.goal.path_length_m},
                      {"recoveries", run.goal.recoveries},
+                     {"recoveries_helped", run.goal.recoveries_helped},
+                     {"true_goal_error_m", run.goal.true_goal_error_m},
                      {"violations", run.goal.violations},
                      {"min_clearance_m", run.goal.min_clearance_m},
                      {"message", run.goal.message}});

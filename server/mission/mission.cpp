@@ -218,6 +218,11 @@ nlohmann::json to_json(const MissionReport& r) {
                      {"perceived_violations", g.perceived_violations},
                      {"min_map_clearance_m", finite_or_null(g.min_map_clearance_m)},
                      {"recoveries", g.recoveries},
+                     {"recoveries_helped",
+                      {{"replan", g.recoveries_helped[0]},
+                       {"back_off_avoid", g.recoveries_helped[1]},
+                       {"other_side", g.recoveries_helped[2]}}},
+                     {"true_goal_error_m", finite_or_null(g.true_goal_error_m)},
                      {"message", g.message}});
   }
   return {{"ok", r.ok},
@@ -298,7 +303,8 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     world.set_command(cmd);
     PlanRequest request;
     if (nav.take_plan_request(&request)) {
-      const maps::PlanResult result = planner->plan(request.start, request.goal);
+      const maps::PlanResult result =
+          planner->plan(request.start, request.goal, avoid_zone(request));
       if (options.record_trace && !result.waypoints.empty()) {
         report.trace.routes.push_back(result.waypoints);
         report.trace.route_times.push_back(t);
@@ -408,6 +414,9 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     g.perceived_min_clearance_m = rec.min_clearance;
     g.perceived_violations = rec.violations;
     g.recoveries = rec.recoveries;
+    g.recoveries_helped = rec.helped;
+    g.true_goal_error_m =
+        std::hypot(world.true_pose().x - step.goal.x, world.true_pose().y - step.goal.y);
     g.message = rec.message.c_str();
     if (rec.result == GoalResult::Reached) {
       g.result = "reached";

@@ -3,6 +3,7 @@
 // and the offline runner that steps the Navigator and a SimulatedWorld as fast as the CPU
 // allows, producing the per-goal report (reached, time, path length, clearance, violations).
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -68,6 +69,12 @@ struct GoalReport {
   int perceived_violations{0};            ///< cycles with the perceived clearance < z_safe - 1 mm
   double min_map_clearance_m{0.0};        ///< [m] true disc to the map only (offline; NaN live)
   int recoveries{0};  ///< stall recoveries (re-plan + turn in place) while active
+  /// Recoveries after which the robot got past the stall, by step: re-plan, back-off + re-plan
+  /// avoiding the spot, back-off + the other side (docs/architecture.md "Stall recovery").
+  std::array<int, 3> recoveries_helped{};
+  /// [m] Offline: the simulator's TRUE position's distance from the goal when the goal ended
+  /// (the Navigator judges arrival on its own estimate, which drifts on the real base).
+  double true_goal_error_m{NAN};
   std::string message;
 };
 

@@ -3,6 +3,7 @@
 add_library(safenav_nav STATIC
   navigator.cpp
   route_progress.cpp
+  back_off.cpp
   planner_worker.cpp
   control_loop.cpp
   realtime.cpp

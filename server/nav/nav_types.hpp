@@ -38,6 +38,12 @@ struct PlanRequest {
   std::uint64_t id{0};
   Pose2 start;
   Pose2 goal;
+  /// A stall spot the route should keep away from (maps::AvoidZone): roadmap edges within
+  /// avoid_radius [m] of (avoid_x, avoid_y) cost avoid_penalty times their length (infinite:
+  /// left out). avoid_radius 0: none (every request but a recovery's escalation steps).
+  double avoid_x{0.0}, avoid_y{0.0};
+  double avoid_radius{0.0};
+  double avoid_penalty{1.0};
 };
 
 enum class PlanOutcomeStatus : std::uint8_t { Ok, Failed, Cancelled };
@@ -75,7 +81,10 @@ struct GoalRecord {
   double min_clearance{1e300};  ///< [m] smallest clearance the controller saw while active
   int violations{0};            ///< control cycles with clearance < z_safe - 1 mm (perceived)
   int recoveries{0};            ///< stall recoveries started while active
-  FixedText message;            ///< why it failed
+  /// Recoveries after which the robot got past the stall spot, by step (RecoveryStep - 1:
+  /// re-plan, back-off + re-plan avoiding the spot, back-off + the other side).
+  std::array<int, 3> helped{};
+  FixedText message;  ///< why it failed
 };
 
 }  // namespace safenav::server

@@ -10,6 +10,7 @@
 #include "controller/controller.hpp"
 #include "controller/obstacle_tracker.hpp"
 #include "controller/obstacles.hpp"
+#include "server/nav/back_off.hpp"
 #include "server/nav/route_progress.hpp"
 
 namespace safenav::server {
@@ -93,6 +94,13 @@ struct Navigator::Impl {
   bool control_fault_reported{false};
   double last_control_fault{-1e300};  ///< [s] last cycle the controller braked on a fault
   StallRecovery recovery;
+  Trail trail;         ///< the path just driven (odom frame), for backing off
+  double backed{0.0};  ///< [m] reversed so far in the current back-off
+  Pose2 backoff_last;  ///< odometry at the last back-off cycle
+  /// After a recovery resumes: which step it was and where the robot stalled, until the robot
+  /// is reset_distance past that spot (the step helped) or stalls again (it did not).
+  RecoveryStep watch_step{RecoveryStep::None};
+  Pose2 watch_spot;
   bool has_carrot{false};
   Pose2 target;  ///< the controller's target in the last driving step
 };
@@ -141,6 +149,7 @@ NavDiagnostics Navigator::diagnostics() const {
   d.recovery = impl_->recovery.phase();
   d.recoveries = recoveries_;
   d.recovery_heading = impl_->recovery.heading(pose_);
+  d.recovery_step = impl_->recovery.step();
   d.has_carrot = impl_->has_carrot;
   d.target = impl_->target;
   return d;
@@ -166,6 +175,7 @@ void Navigator::halt(NavState state) {
   state_ = state;
   impl_->route.clear();
   impl_->recovery.reset();
+  impl_->watch_step = RecoveryStep::None;
   route_count_ = 0;
   awaited_plan_ = 0;
   plan_wanted_ = false;
@@ -176,6 +186,14 @@ void Navigator::request_plan(double t) {
   plan_request_.id = next_plan_id_++;
   plan_request_.start = pose_;
   plan_request_.goal = goals_[static_cast<std::size_t>(mission_index_)].goal;
+  // A recovery's escalation re-plans round its stall spot (the first step does not).
+  const StallRecovery& recovery = impl_->recovery;
+  const bool avoid =
+      recovery.phase() == RecoveryPhase::Replanning && recovery.avoid_penalty() > 1.0;
+  plan_request_.avoid_x = avoid ? recovery.stall_pose().x : 0.0;
+  plan_request_.avoid_y = avoid ? recovery.stall_pose().y : 0.0;
+  plan_request_.avoid_radius = avoid ? recovery.config().avoid_radius : 0.0;
+  plan_request_.avoid_penalty = avoid ? recovery.avoid_penalty() : 1.0;
   awaited_plan_ = plan_request_.id;
   plan_wanted_ = true;
   if (state_ != NavState::Paused) state_ = NavState::Planning;
@@ -196,6 +214,8 @@ void Navigator::start_goal(int index, double t) {
   g.t_start = t;
   recoveries_ = 0;
   impl_->recovery.reset();
+  impl_->watch_step = RecoveryStep::None;
+  impl_->trail.clear();
   impl_->controller.reset();
   request_plan(t);
 }
@@ -203,6 +223,13 @@ void Navigator::start_goal(int index, double t) {
 void Navigator::finish_goal(GoalResult result, double t, const char* why) {
   if (goal_count_ == 0) return;
   GoalRecord& g = goals_[static_cast<std::size_t>(mission_index_)];
+  if (g.result == GoalResult::Active && result == GoalResult::Reached &&
+      impl_->watch_step != RecoveryStep::None) {
+    ++g.helped[static_cast<std::size_t>(impl_->watch_step) - 1];
+    emit(EventLevel::Info, t, "recovery step %s helped: the goal was reached after it",
+         to_string(impl_->watch_step));
+    impl_->watch_step = RecoveryStep::None;
+  }
   if (g.result == GoalResult::Active) {
     g.result = result;
     g.t_end = t;
@@ -339,6 +366,34 @@ void Navigator::on_plan_outcome(const PlanOutcome& outcome, double t) {
   if (state_ == NavState::Planning) state_ = NavState::Driving;
 }
 
+Twist2 Navigator::back_off(double t, const hardware::BaseState& base) {
+  const controller::ControllerParams& cp = params_.controller;
+  StallRecovery& recovery = impl_->recovery;
+  impl_->route.hold(pose_, t);
+  impl_->backed += std::hypot(base.odom_pose.x - impl_->backoff_last.x,
+                              base.odom_pose.y - impl_->backoff_last.y);
+  impl_->backoff_last = base.odom_pose;
+  BackOffLimits limits;
+  limits.speed = recovery.config().backoff_speed;
+  limits.max_yaw_rate = cp.max_yaw_rate;
+  limits.clearance = cp.robot_radius + cp.z_safe;
+  const BackOffStep step = back_off_step(base.odom_pose, &impl_->trail, impl_->obstacles, limits);
+  const bool far_enough = impl_->backed >= recovery.config().backoff_distance;
+  const bool overdue = recovery.backoff_overdue(t);
+  if (!step.blocked && !step.trail_end && !far_enough && !overdue) return step.command;
+  emit(EventLevel::Info, t, "recovery %d: backed off %.2f m (%s): re-planning %s",
+       recovery.attempts(), impl_->backed,
+       far_enough       ? "done"
+       : step.blocked   ? "a laser return behind"
+       : step.trail_end ? "end of the path driven"
+                        : "time out",
+       recovery.step() == RecoveryStep::OtherSide ? "without the stall spot"
+                                                  : "with the stall spot made costly");
+  recovery.backed_off();
+  request_plan(t);
+  return {};
+}
+
 Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware::LaserScan* scan,
                        TelemetryFrame* frame) {
   const controller::ControllerParams& cp = params_.controller;
@@ -421,10 +476,28 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   controller::ControlOutput& out = impl_->last_output;
   out = controller::ControlOutput{};
   out.min_clearance = INFINITY;
-  if (state_ == NavState::Driving && base_ok && scan_ok && !estop_) {
+  const bool backing_off = impl_->recovery.phase() == RecoveryPhase::BackingOff;
+  if (state_ == NavState::Driving && base_ok && scan_ok && !estop_ && backing_off) {
+    command = back_off(t, base);
+    double nearest = INFINITY;  // what the controller would report, for the goal's record
+    for (const controller::Obstacle& o : impl_->obstacles.view())
+      nearest = std::min(nearest, std::hypot(o.x, o.y) - o.radius - cp.robot_radius);
+    impl_->last_output.min_clearance = nearest;
+  } else if (state_ == NavState::Driving && base_ok && scan_ok && !estop_) {
     RouteProgress& route = impl_->route;
     StallRecovery& recovery = impl_->recovery;
+    impl_->trail.record(base.odom_pose);
     route.update(pose_, cp.waypoint_pass_radius);
+    if (impl_->watch_step != RecoveryStep::None &&
+        std::hypot(pose_.x - impl_->watch_spot.x, pose_.y - impl_->watch_spot.y) >
+            recovery.config().reset_distance) {
+      GoalRecord& g = goals_[static_cast<std::size_t>(mission_index_)];
+      ++g.helped[static_cast<std::size_t>(impl_->watch_step) - 1];
+      emit(EventLevel::Info, t, "recovery step %s helped: %.1f m past the stall at (%.2f, %.2f)",
+           to_string(impl_->watch_step), recovery.config().reset_distance, impl_->watch_spot.x,
+           impl_->watch_spot.y);
+      impl_->watch_step = RecoveryStep::None;
+    }
     controller::ControlInput in;
     in.pose = pose_;
     in.velocity = base.velocity;
@@ -510,6 +583,8 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
       const bool aligned = out.status == controller::ControlStatus::GoalReached;
       if (recovery.advance(pose_, base.velocity.v, aligned, t)) {
         impl_->controller.reset();
+        impl_->watch_step = recovery.step();
+        impl_->watch_spot = recovery.stall_pose();
         emit(recovery.timed_out() ? EventLevel::Warn : EventLevel::Info, t,
              recovery.timed_out() ? "recovery %d: turn not finished in time: resuming the route"
                                   : "recovery %d: facing the new route: resuming",
@@ -523,19 +598,40 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     } else if (route.stuck(pose_, t, cp.stuck_min_progress, cp.stuck_timeout,
                            cp.goal_position_tolerance)) {
       command = {};
+      impl_->watch_step = RecoveryStep::None;  // the last recovery did not get past this
       if (recovery.begin(pose_, t)) {
         ++recoveries_;
         ++goals_[static_cast<std::size_t>(mission_index_)].recoveries;
-        emit(EventLevel::Warn, t,
-             "no progress for %.1f s at (%.2f, %.2f): recovery %d of %d (re-plan from here, "
-             "turn toward the route)",
-             cp.stuck_timeout, pose_.x, pose_.y, recovery.attempts(), recovery.max_attempts());
-        request_plan(t);
+        if (recovery.phase() == RecoveryPhase::BackingOff) {
+          impl_->backed = 0.0;
+          impl_->backoff_last = base.odom_pose;
+          emit(EventLevel::Warn, t,
+               "no progress for %.1f s at (%.2f, %.2f): recovery %d of %d (%s: back off up to "
+               "%.2f m along the path driven, then re-plan %s)",
+               cp.stuck_timeout, pose_.x, pose_.y, recovery.attempts(), recovery.max_attempts(),
+               to_string(recovery.step()), recovery.config().backoff_distance,
+               recovery.step() == RecoveryStep::OtherSide ? "leaving this spot out"
+                                                          : "with this spot made costly");
+        } else {
+          emit(EventLevel::Warn, t,
+               "no progress for %.1f s at (%.2f, %.2f): recovery %d of %d (%s: re-plan from "
+               "here, turn toward the route)",
+               cp.stuck_timeout, pose_.x, pose_.y, recovery.attempts(), recovery.max_attempts(),
+               to_string(recovery.step()));
+          request_plan(t);
+        }
       } else {
-        char why[96];
-        std::snprintf(why, sizeof why,
-                      "stuck: no progress after %d recoveries (re-plan and turn in place)",
-                      recovery.max_attempts());
+        char why[160];
+        if (recovery.total() >= recovery.config().max_total) {
+          std::snprintf(why, sizeof why,
+                        "stuck: no progress after %d recoveries on this goal (the bound per goal)",
+                        recovery.total());
+        } else {
+          std::snprintf(why, sizeof why,
+                        "stuck: no progress after %d recoveries at (%.2f, %.2f) (re-plan; back "
+                        "off and avoid the spot; back off and the other side)",
+                        recovery.max_attempts(), pose_.x, pose_.y);
+        }
         finish_goal(GoalResult::Failed, t, why);
       }
     }
@@ -606,6 +702,10 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     f.route_index = route.index();
     f.route_targets = route.count();
     f.recovery_phase = to_string(impl_->recovery.phase());
+    f.recovery_step = to_string(impl_->recovery.step());
+    f.has_target = state_ == NavState::Driving && impl_->route.count() > 0;
+    f.target = impl_->target;
+    f.target_is_carrot = impl_->has_carrot;
   }
   f.route_count = route_count_;
   std::copy(route_.begin(), route_.begin() + route_count_, f.route.begin());

@@ -48,8 +48,9 @@ struct NavDiagnostics {
   RecoveryPhase recovery{RecoveryPhase::Idle};  ///< stall recovery in progress, if any
   int recoveries{0};                            ///< recoveries of the current goal so far
   double recovery_heading{0.0};  ///< [rad] map-frame heading the recovery turns to (Rotating)
-  bool has_carrot{false};        ///< the controller's target was a look-ahead point
-  Pose2 target;                  ///< the controller's target in the last step (map frame)
+  RecoveryStep recovery_step{RecoveryStep::None};  ///< escalation step of the recovery
+  bool has_carrot{false};  ///< the controller's target was a look-ahead point
+  Pose2 target;            ///< the controller's target in the last step (map frame)
 };
 
 class Navigator {
@@ -96,6 +97,9 @@ class Navigator {
   void finish_goal(GoalResult result, double t, const char* why);
   void request_plan(double t);
   void halt(NavState state);
+  /// One cycle of a recovery's back-off: the reversing command, or zero and a re-plan once it
+  /// ends.
+  Twist2 back_off(double t, const hardware::BaseState& base);
   /// A device fault while navigating: pause until the operator resumes (see the .cpp).
   void latch_fault(double t, const char* what);
 

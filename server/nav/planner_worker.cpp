@@ -49,6 +49,10 @@ maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed,
   return config;
 }
 
+maps::AvoidZone avoid_zone(const PlanRequest& request) {
+  return {{request.avoid_x, request.avoid_y}, request.avoid_radius, request.avoid_penalty};
+}
+
 void to_outcome(const maps::PlanResult& result, std::uint64_t id, PlanOutcome* out) {
   out->id = id;
   out->plan_time_s = result.plan_time_s;
@@ -235,7 +239,8 @@ void PlannerWorker::run(std::stop_token stop) {
         outcome->message.assign("no roadmap: the map could not be prepared for planning");
       } else {
         try {
-          const maps::PlanResult result = planner_->plan(request.start, request.goal, stop);
+          const maps::PlanResult result =
+              planner_->plan(request.start, request.goal, avoid_zone(request), stop);
           to_outcome(result, request.id, outcome.get());
         } catch (const std::exception& e) {
           outcome->id = request.id;

@@ -36,6 +36,9 @@ maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed,
 /// The free area [m^2] of `clearance` with at least `required` [m] clearance.
 double free_area(const maps::ClearanceMap& clearance, double required);
 
+/// The planner's form of a request's stall-spot zone (none unless avoid_radius > 0).
+maps::AvoidZone avoid_zone(const PlanRequest& request);
+
 /// Converts a planner result to the fixed-capacity outcome handed to the Navigator.
 void to_outcome(const maps::PlanResult& result, std::uint64_t id, PlanOutcome* out);
 

@@ -131,6 +131,8 @@ const char* to_string(RecoveryPhase phase) {
   switch (phase) {
     case RecoveryPhase::Idle:
       return "idle";
+    case RecoveryPhase::BackingOff:
+      return "backing_off";
     case RecoveryPhase::Replanning:
       return "replanning";
     case RecoveryPhase::Stopping:
@@ -139,6 +141,20 @@ const char* to_string(RecoveryPhase phase) {
       return "rotating";
   }
   return "idle";
+}
+
+const char* to_string(RecoveryStep step) {
+  switch (step) {
+    case RecoveryStep::None:
+      return "none";
+    case RecoveryStep::Replan:
+      return "replan";
+    case RecoveryStep::BackOffAvoid:
+      return "back_off_avoid";
+    case RecoveryStep::OtherSide:
+      return "other_side";
+  }
+  return "none";
 }
 
 StallRecovery::StallRecovery(RecoveryConfig config) : config_(config) {
@@ -157,17 +173,45 @@ StallRecovery::StallRecovery(RecoveryConfig config) : config_(config) {
           config_.rotate_timeout, "s", "must be finite and > 0");
   require(std::isfinite(config_.reset_distance) && config_.reset_distance >= 0.0, "reset_distance",
           config_.reset_distance, "m", "must be finite and >= 0");
+  require(config_.max_total >= config_.max_attempts, "max_total", config_.max_total, "",
+          "must be >= max_attempts");
+  require(std::isfinite(config_.backoff_distance) && config_.backoff_distance >= 0.0,
+          "backoff_distance", config_.backoff_distance, "m", "must be finite and >= 0");
+  require(std::isfinite(config_.backoff_speed) && config_.backoff_speed > 0.0, "backoff_speed",
+          config_.backoff_speed, "m/s", "must be finite and > 0");
+  require(std::isfinite(config_.backoff_timeout) && config_.backoff_timeout > 0.0,
+          "backoff_timeout", config_.backoff_timeout, "s", "must be finite and > 0");
+  require(std::isfinite(config_.avoid_radius) && config_.avoid_radius >= 0.0, "avoid_radius",
+          config_.avoid_radius, "m", "must be finite and >= 0");
+  require(std::isfinite(config_.avoid_penalty) && config_.avoid_penalty >= 1.0, "avoid_penalty",
+          config_.avoid_penalty, "", "must be finite and >= 1");
+}
+
+double StallRecovery::avoid_penalty() const {
+  switch (step_) {
+    case RecoveryStep::BackOffAvoid:
+      return config_.avoid_penalty;
+    case RecoveryStep::OtherSide:
+      return INFINITY;
+    default:
+      return 1.0;
+  }
+}
+
+void StallRecovery::backed_off() {
+  if (phase_ == RecoveryPhase::BackingOff) phase_ = RecoveryPhase::Replanning;
 }
 
 void StallRecovery::reset() {
   phase_ = RecoveryPhase::Idle;
+  step_ = RecoveryStep::None;
   attempts_ = 0;
+  total_ = 0;
   have_stall_ = false;
   timed_out_ = false;
 }
 
 bool StallRecovery::begin(const Pose2& pose, double t) {
-  (void)t;
   // A stall far from the previous one is a new obstacle, not the same deadlock again.
   if (have_stall_ &&
       distance(pose.x, pose.y, stall_pose_.x, stall_pose_.y) > config_.reset_distance) {
@@ -175,12 +219,20 @@ bool StallRecovery::begin(const Pose2& pose, double t) {
   }
   have_stall_ = true;
   stall_pose_ = pose;
-  if (attempts_ >= config_.max_attempts) {
+  if (attempts_ >= config_.max_attempts || total_ >= config_.max_total) {
     phase_ = RecoveryPhase::Idle;
     return false;
   }
   ++attempts_;
-  phase_ = RecoveryPhase::Replanning;
+  ++total_;
+  // Escalate at the same spot: the same recovery again would stall the same way.
+  step_ = attempts_ == 1   ? RecoveryStep::Replan
+          : attempts_ == 2 ? RecoveryStep::BackOffAvoid
+                           : RecoveryStep::OtherSide;
+  phase_ = step_ == RecoveryStep::Replan || config_.backoff_distance <= 0.0
+               ? RecoveryPhase::Replanning
+               : RecoveryPhase::BackingOff;
+  phase_start_ = t;
   timed_out_ = false;
   return true;
 }
@@ -201,13 +253,13 @@ void StallRecovery::route_ready(const RouteProgress& route, const Pose2& pose, d
   heading_ =
       distance(pose.x, pose.y, w.x, w.y) > 1e-6 ? std::atan2(w.y - pose.y, w.x - pose.x) : w.yaw;
   phase_ = RecoveryPhase::Stopping;
-  turn_start_ = t;
+  phase_start_ = t;
 }
 
 bool StallRecovery::advance(const Pose2& pose, double speed, bool aligned, double t) {
   (void)pose;
   if (!turning()) return false;
-  if (t - turn_start_ > config_.rotate_timeout) {
+  if (t - phase_start_ > config_.rotate_timeout) {
     timed_out_ = true;
     phase_ = RecoveryPhase::Idle;
     return true;

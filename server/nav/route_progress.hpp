@@ -60,30 +60,53 @@ class RouteProgress {
 
 enum class RecoveryPhase : std::uint8_t {
   Idle,        ///< normal driving
+  BackingOff,  ///< reversing along the path just driven (escalation steps 2 and 3)
   Replanning,  ///< waiting for a route from the current pose (robot stopped)
   Stopping,    ///< route in hand, braking to a stand-still before the turn
   Rotating,    ///< turning in place toward the new route (v = 0 keeps every disc barrier)
 };
 const char* to_string(RecoveryPhase phase);
 
+/// The escalation ladder (issue #15 item 3): a recovery that failed at one spot is not tried
+/// again the same way. Attempt 1 at a spot re-plans from where the robot stands; attempt 2
+/// backs off along the path just driven and re-plans with the stall spot's roadmap edges
+/// cost-raised; attempt 3 (and any later) backs off again and re-plans with them left out, so
+/// the route goes round the other side of whatever holds the robot if there is one.
+enum class RecoveryStep : std::uint8_t { None, Replan, BackOffAvoid, OtherSide };
+const char* to_string(RecoveryStep step);
+inline constexpr int kRecoverySteps = 3;  ///< Replan, BackOffAvoid, OtherSide
+
 struct RecoveryConfig {
-  int max_attempts{3};          ///< consecutive recoveries before the goal fails
-  double lookahead{0.5};        ///< [m] turn toward the first route point at least this far
-  double stop_speed{0.02};      ///< [m/s] |v| below this counts as standing (turn may start)
-  double rotate_timeout{10.0};  ///< [s] a turn not done by then is abandoned (driving resumes)
-  double reset_distance{1.0};   ///< [m] a stall this far from the last one starts a new count
+  int max_attempts{3};           ///< consecutive recoveries at one place before the goal fails
+  int max_total{12};             ///< recoveries per goal anywhere before it fails (a time bound)
+  double lookahead{0.5};         ///< [m] turn toward the first route point at least this far
+  double stop_speed{0.02};       ///< [m/s] |v| below this counts as standing (turn may start)
+  double rotate_timeout{10.0};   ///< [s] a turn not done by then is abandoned (driving resumes)
+  double reset_distance{1.0};    ///< [m] a stall this far from the last one starts a new count
+  double backoff_distance{0.5};  ///< [m] reversed along the path just driven (steps 2, 3)
+  double backoff_speed{0.10};    ///< [m/s] reversing speed (the laser does not see behind)
+  double backoff_timeout{8.0};   ///< [s] a back-off not done by then ends where it is
+  double avoid_radius{0.5};      ///< [m] around the stall spot, for the re-plan's cost
+  double avoid_penalty{5.0};     ///< [-] length factor of roadmap edges there (step 2)
 };
 
 /// The deadlock-recovery state machine (Nav2's recovery behaviours, restricted to what is safe
-/// by construction for a disc robot: re-plan and turn in place; no blind back-up).
+/// for a disc robot: re-plan, turn in place, and reverse only along the path just driven).
 class StallRecovery {
  public:
   /// Throws std::invalid_argument naming the field if `config` is invalid.
   explicit StallRecovery(RecoveryConfig config = {});
 
-  /// A stall at `pose`, time t: true if a recovery starts (phase Replanning), false if the
-  /// attempts are used up (the caller fails the goal).
+  /// A stall at `pose`, time t: true if a recovery starts (phase BackingOff or Replanning,
+  /// per step()), false if the attempts are used up (the caller fails the goal).
   bool begin(const Pose2& pose, double t);
+  /// The back-off ended (distance reached, the way behind not clear, or nothing known to be
+  /// clear): re-plan now.
+  void backed_off();
+  /// True when a back-off begun at begin() has run longer than backoff_timeout.
+  bool backoff_overdue(double t) const {
+    return phase_ == RecoveryPhase::BackingOff && t - phase_start_ > config_.backoff_timeout;
+  }
   /// The re-planned route arrived: stop, then turn toward it (or Idle if already facing it).
   void route_ready(const RouteProgress& route, const Pose2& pose, double t);
   /// The heading [rad] to turn to while Stopping/Rotating, and the phase after this cycle:
@@ -94,6 +117,8 @@ class StallRecovery {
   void reset();
 
   RecoveryPhase phase() const { return phase_; }
+  /// The step of the recovery in progress (or of the last one).
+  RecoveryStep step() const { return step_; }
   bool turning() const {
     return phase_ == RecoveryPhase::Stopping || phase_ == RecoveryPhase::Rotating;
   }
@@ -101,18 +126,27 @@ class StallRecovery {
   double heading(const Pose2& pose) const {
     return phase_ == RecoveryPhase::Rotating ? heading_ : pose.yaw;
   }
+  /// Where the robot stalled (valid after begin()).
+  const Pose2& stall_pose() const { return stall_pose_; }
+  /// The re-plan's cost factor for roadmap edges near the stall spot: 1 (none) for Replan,
+  /// avoid_penalty for BackOffAvoid, infinite (left out) for OtherSide.
+  double avoid_penalty() const;
+  const RecoveryConfig& config() const { return config_; }
   int attempts() const { return attempts_; }
+  int total() const { return total_; }
   int max_attempts() const { return config_.max_attempts; }
   bool timed_out() const { return timed_out_; }
 
  private:
   RecoveryConfig config_;
   RecoveryPhase phase_{RecoveryPhase::Idle};
+  RecoveryStep step_{RecoveryStep::None};
   int attempts_{0};
+  int total_{0};
   bool have_stall_{false};
   Pose2 stall_pose_;
   double heading_{0.0};
-  double turn_start_{0.0};
+  double phase_start_{0.0};
   bool timed_out_{false};
 };
 

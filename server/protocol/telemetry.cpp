@@ -95,8 +95,14 @@ nlohmann::json state_message(const TelemetryFrame& f, bool with_scan) {
                                               {"recoveries", f.recoveries},
                                               {"route_index", f.route_index},
                                               {"route_count", f.route_targets},
-                                              {"recovery", f.recovery_phase}}
+                                              {"recovery", f.recovery_phase},
+                                              {"recovery_step", f.recovery_step}}
                              : nlohmann::json(nullptr);
+  m["target"] = f.has_goal && f.has_target ? nlohmann::json{{"x", f.target.x},
+                                                            {"y", f.target.y},
+                                                            {"yaw", f.target.yaw},
+                                                            {"carrot", f.target_is_carrot}}
+                                           : nlohmann::json(nullptr);
   m["loop"] = {{"period_ms", f.loop_period_ms},
                {"overruns", f.overruns},
                {"last_cycle_ms", f.last_cycle_ms}};

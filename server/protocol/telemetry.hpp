@@ -79,6 +79,12 @@ struct TelemetryFrame {
   int route_index{0};        ///< target point of the followed route (0 = first)
   int route_targets{0};      ///< points of the followed route (legs split, 0 = no route yet)
   const char* recovery_phase{"idle"};  ///< static string from to_string(RecoveryPhase)
+  /// Escalation step of the current (or last) recovery: "none", "replan", "back_off_avoid",
+  /// "other_side" (static string from to_string(RecoveryStep)).
+  const char* recovery_step{"none"};
+  bool has_target{false};        ///< driving a route: `target` is what the controller steers to
+  Pose2 target;                  ///< the controller's target (map frame): a waypoint or the carrot
+  bool target_is_carrot{false};  ///< the target is the look-ahead point on the route
 };
 
 /// The "state" message; the scan is included only when `with_scan`.

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "server/nav/back_off.hpp"
 #include "server/nav/navigator.hpp"
 #include "server/nav/route_progress.hpp"
 #include "tests/server/base_state_stub.hpp"
@@ -165,6 +166,90 @@ TEST(StallRecovery, RouteWithoutAPendingRecoveryChangesNothing) {
   rec.route_ready(route_of({here, {1.0, 0.0, 0.0}}, here), here, 0.0);
   EXPECT_EQ(rec.phase(), RecoveryPhase::Idle);
   EXPECT_FALSE(rec.advance(here, 0.0, true, 0.0));
+}
+
+TEST(StallRecovery, RepeatedStallsAtOneSpotEscalate) {
+  // Not the same recovery again: re-plan; then back off and re-plan with the spot made costly;
+  // then back off and re-plan leaving it out (the other side).
+  StallRecovery rec;
+  const Pose2 spot{5.0, 5.0, 0.0};
+  ASSERT_TRUE(rec.begin(spot, 0.0));
+  EXPECT_EQ(rec.step(), RecoveryStep::Replan);
+  EXPECT_EQ(rec.phase(), RecoveryPhase::Replanning);
+  EXPECT_DOUBLE_EQ(rec.avoid_penalty(), 1.0);
+  ASSERT_TRUE(rec.begin({5.1, 5.0, 0.0}, 10.0));
+  EXPECT_EQ(rec.step(), RecoveryStep::BackOffAvoid);
+  EXPECT_EQ(rec.phase(), RecoveryPhase::BackingOff);
+  EXPECT_DOUBLE_EQ(rec.avoid_penalty(), rec.config().avoid_penalty);
+  EXPECT_DOUBLE_EQ(rec.stall_pose().x, 5.1);
+  EXPECT_FALSE(rec.backoff_overdue(10.0 + rec.config().backoff_timeout - 0.1));
+  EXPECT_TRUE(rec.backoff_overdue(10.0 + rec.config().backoff_timeout + 0.1));
+  rec.backed_off();
+  EXPECT_EQ(rec.phase(), RecoveryPhase::Replanning);
+  ASSERT_TRUE(rec.begin({5.0, 5.1, 0.0}, 20.0));
+  EXPECT_EQ(rec.step(), RecoveryStep::OtherSide);
+  EXPECT_EQ(rec.phase(), RecoveryPhase::BackingOff);
+  EXPECT_TRUE(std::isinf(rec.avoid_penalty()));
+  EXPECT_FALSE(rec.begin(spot, 30.0));  // all three tried here: give up
+  // Elsewhere the ladder starts again from its first step.
+  rec.reset();
+  ASSERT_TRUE(rec.begin(spot, 0.0));
+  ASSERT_TRUE(rec.begin({9.0, 5.0, 0.0}, 1.0));
+  EXPECT_EQ(rec.step(), RecoveryStep::Replan);
+}
+
+TEST(StallRecovery, RecoveriesPerGoalAreBoundedWherever) {
+  // Stalls that each happen far from the last one still end: max_total per goal.
+  RecoveryConfig config;
+  config.max_total = 4;
+  StallRecovery rec(config);
+  for (int i = 0; i < 4; ++i) ASSERT_TRUE(rec.begin({3.0 * i, 0.0, 0.0}, i)) << i;
+  EXPECT_FALSE(rec.begin({20.0, 0.0, 0.0}, 5.0));
+  EXPECT_EQ(rec.total(), 4);
+}
+
+TEST(BackOff, ReversesAlongTheTrailAndStopsAtItsEnd) {
+  // Driven east from (0, 0) to (1, 0): backing off points the robot's back west and reverses.
+  Trail trail;
+  for (int i = 0; i <= 20; ++i) trail.record({0.05 * i, 0.0, 0.0});
+  EXPECT_EQ(trail.size(), 21);
+  const controller::ObstacleSet none{};
+  BackOffLimits limits;
+  Pose2 pose{1.0, 0.0, 0.0};
+  double travelled = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const BackOffStep step = back_off_step(pose, &trail, none, limits);
+    ASSERT_FALSE(step.blocked);
+    if (step.trail_end) break;
+    EXPECT_LE(step.command.v, 0.0);
+    EXPECT_GE(step.command.v, -limits.speed);
+    pose.x += kDt * step.command.v * std::cos(pose.yaw);
+    pose.y += kDt * step.command.v * std::sin(pose.yaw);
+    pose.yaw += kDt * step.command.omega;
+    travelled += kDt * std::abs(step.command.v);
+  }
+  EXPECT_NEAR(pose.x, 0.0, 0.1);  // back at the trail's start
+  EXPECT_NEAR(pose.y, 0.0, 0.02);
+  EXPECT_NEAR(travelled, 1.0, 0.1);
+  EXPECT_TRUE(back_off_step(pose, &trail, none, limits).trail_end);
+}
+
+TEST(BackOff, ALaserReturnBehindStopsItButAWallAlongsideDoesNot) {
+  Trail trail;
+  for (int i = 0; i <= 20; ++i) trail.record({0.05 * i, 0.0, 0.0});
+  const Pose2 pose{1.0, 0.0, 0.0};
+  BackOffLimits limits;          // keeps 0.70 m
+  controller::ObstacleSet wall;  // a wall alongside at y = 0.65 (nearer than 0.70 already)
+  for (int i = -10; i <= 10; ++i) wall.push({0.1 * i, 0.65, 0.02});
+  EXPECT_FALSE(back_off_step(pose, &trail, wall, limits).blocked);
+  controller::ObstacleSet behind;  // someone 0.9 m behind, in the way
+  behind.push({-0.9, 0.1, 0.02});
+  EXPECT_TRUE(back_off_step(pose, &trail, behind, limits).blocked);
+  controller::ObstacleSet ahead;  // ahead is what the robot backs away from
+  ahead.push({0.5, 0.0, 0.02});
+  EXPECT_FALSE(back_off_step(pose, &trail, ahead, limits).blocked);
+  Trail empty;
+  EXPECT_TRUE(back_off_step(pose, &empty, ahead, limits).trail_end);
 }
 
 TEST(StallRecovery, InvalidSettingsAreRefusedByName) {
@@ -418,6 +503,88 @@ TEST(NavigatorRecovery, BlockedBaseExhaustsTheRecoveriesAndTheGoalFailsClearly) 
   EXPECT_LE(max_speed_while_turning, 1e-9);
   // Time to give up: 6 s stall, then 3 x (10 s turn timeout + 6 s stall), give or take.
   EXPECT_GT(t, 3 * 16.0);
+}
+
+TEST(NavigatorRecovery, ASecondStallAtTheSpotBacksOffAndReplansRoundIt) {
+  // The cup again, entered from outside. The first recovery's route leads straight back in
+  // (the same stall); the second must not repeat it: back off along the path driven (safe by
+  // the cup's true geometry), then ask for a route with the stall spot made costly. Answered
+  // with a detour, the goal is reached and the event says which step helped.
+  ServerParams params;
+  const auto& cp = params.controller;
+  NavigatorConfig config;
+  Navigator nav(params, config);
+  TelemetryFrame frame;
+  Pose2 pose{-0.8, 0.0, 0.0};
+  Twist2 vel{};
+  double t = 0.0;
+  std::uint64_t seq = 1;
+  double min_cup_clearance = INFINITY;
+  double min_x_while_backing = INFINITY, x_at_backoff = NAN;
+  double max_v_while_backing = -INFINITY;
+  auto cycle = [&] {
+    t += kDt;
+    const auto scan = scan_of(kCup, pose, config.laser_mount, t, seq++);
+    const Twist2 cmd = nav.step(t, base_at(pose, t, vel), &scan, &frame);
+    if (nav.diagnostics().recovery == RecoveryPhase::BackingOff) {
+      if (std::isnan(x_at_backoff)) x_at_backoff = pose.x;
+      min_x_while_backing = std::min(min_x_while_backing, pose.x);
+      max_v_while_backing = std::max(max_v_while_backing, cmd.v);
+      EXPECT_STREQ(frame.recovery_phase, "backing_off");
+    }
+    vel = cmd;
+    pose.x += kDt * vel.v * std::cos(pose.yaw);
+    pose.y += kDt * vel.v * std::sin(pose.yaw);
+    pose.yaw = wrap_angle(pose.yaw + kDt * vel.omega);
+    min_cup_clearance = std::min(min_cup_clearance, cup_distance(pose.x, pose.y) - cp.robot_radius);
+  };
+  cycle();
+  NavCommand goal;
+  goal.op = NavOp::Goal;
+  goal.pose = {4.0, 0.0, 0.0};
+  nav.handle(goal, t);
+  answer(nav, {}, t);
+  std::vector<PlanRequest> replans;
+  for (int i = 0; i < static_cast<int>(200.0 / kDt) && nav.state() != NavState::Reached; ++i) {
+    cycle();
+    PlanRequest r;
+    if (!nav.take_plan_request(&r)) continue;
+    replans.push_back(r);
+    PlanOutcome o;
+    o.id = r.id;
+    o.status = PlanOutcomeStatus::Ok;
+    o.waypoints[0] = r.start;
+    if (replans.size() == 1) {  // straight back through the cup
+      o.waypoints[1] = r.goal;
+      o.count = 2;
+    } else {  // round it on the left
+      o.waypoints[1] = {-0.6, 2.0, 0.0};
+      o.waypoints[2] = {3.0, 2.0, 0.0};
+      o.waypoints[3] = r.goal;
+      o.count = 4;
+    }
+    nav.on_plan_outcome(o, t);
+  }
+  const std::string events = drain(nav);
+  ASSERT_EQ(replans.size(), 2u) << events;
+  EXPECT_EQ(replans[0].avoid_radius, 0.0);  // step 1: a plain re-plan
+  EXPECT_GT(replans[1].avoid_radius, 0.0);  // step 2: round the stall spot
+  EXPECT_DOUBLE_EQ(replans[1].avoid_penalty, RecoveryConfig{}.avoid_penalty);
+  EXPECT_LT(
+      std::hypot(replans[1].avoid_x - replans[0].start.x, replans[1].avoid_y - replans[0].start.y),
+      RecoveryConfig{}.reset_distance);  // the same spot
+  // It backed off: reversing only, along the way it came, and then planned from there.
+  EXPECT_LE(max_v_while_backing, 1e-9);
+  EXPECT_LT(min_x_while_backing, x_at_backoff - 0.3) << events;
+  EXPECT_LT(replans[1].start.x, replans[0].start.x - 0.3);
+  EXPECT_THAT(events, HasSubstr("back_off_avoid"));
+  EXPECT_THAT(events, HasSubstr("backed off"));
+  EXPECT_THAT(events, HasSubstr("recovery step back_off_avoid helped"));
+  EXPECT_EQ(nav.state(), NavState::Reached) << events << " at " << pose.x << ", " << pose.y;
+  ASSERT_EQ(nav.goal_records().size(), 1u);
+  EXPECT_EQ(nav.goal_records()[0].helped[1], 1);
+  EXPECT_EQ(nav.goal_records()[0].helped[0], 0);
+  EXPECT_GE(min_cup_clearance, cp.z_safe - 1e-3);  // safe all along, backing off included
 }
 
 // D5 (issue 19): the final approach slows as v <= k3 r, and with a goal heading away from the

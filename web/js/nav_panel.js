@@ -94,7 +94,7 @@ export class NavPanel {
     const m = s.mission;
     const which = m && m.count > 1 ? `waypoint ${m.index + 1} of ${m.count} · ` : '';
     this.#set('goal', `${which}(${s.goal.x.toFixed(2)}, ${s.goal.y.toFixed(2)}) ${((s.goal.yaw * 180) / Math.PI).toFixed(0)}°`);
-    this.#set('leg', p.route_count > 0 ? `${Math.min(p.route_index + 1, p.route_count)} of ${p.route_count}${p.recovery && p.recovery !== 'idle' ? ` · recovery: ${p.recovery}` : ''}` : 'waiting for a route');
+    this.#set('leg', p.route_count > 0 ? `${Math.min(p.route_index + 1, p.route_count)} of ${p.route_count}${p.recovery && p.recovery !== 'idle' ? ` · recovery: ${p.recovery}${p.recovery_step && p.recovery_step !== 'none' ? ` (${p.recovery_step.replaceAll('_', ' ')})` : ''}` : ''}` : 'waiting for a route');
     const rem = Number.isFinite(p.remaining) ? p.remaining : NaN;
     this.#set('remaining', Number.isFinite(rem) ? `${rem.toFixed(2)} m` : '–');
     this.#set('elapsed', fmtDuration(p.elapsed));

@@ -1,4 +1,6 @@
-// The planner's route (state.route, map frame) as a polyline from the robot to the goal.
+// The planner's route (state.route, map frame) as a polyline from the robot to the goal, and
+// the point the controller steers to (state.target: the carrot on the route, or a waypoint)
+// as a ring with a line from the robot.
 import { colors } from '../colors.js';
 
 export const routeLayer = {
@@ -21,6 +23,25 @@ export const routeLayer = {
     for (const p of route) {
       const s = view.worldToScreen(p[0], p[1]);
       ctx.fillRect(s.x - 2, s.y - 2, 4, 4);
+    }
+    const target = model.state?.target;
+    const pose = model.state?.pose;
+    if (target && Number.isFinite(target.x) && Number.isFinite(target.y)) {
+      const t = view.worldToScreen(target.x, target.y);
+      if (pose && Number.isFinite(pose.x)) {
+        const r = view.worldToScreen(pose.x, pose.y);
+        ctx.setLineDash([4, 4]);
+        ctx.lineWidth = 1.5;
+        ctx.beginPath();
+        ctx.moveTo(r.x, r.y);
+        ctx.lineTo(t.x, t.y);
+        ctx.stroke();
+        ctx.setLineDash([]);
+      }
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      ctx.arc(t.x, t.y, target.carrot ? 6 : 4, 0, 2 * Math.PI);
+      ctx.stroke();
     }
   },
 };
