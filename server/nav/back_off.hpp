@@ -49,7 +49,8 @@ struct BackOffStep {
 
 /// One cycle of reversing toward the trail's newest point not yet reached (points within
 /// 0.08 m are popped). `obstacles` are in base_link. The command turns the robot's back
-/// toward the target and reverses at `speed` scaled by how well it points there.
+/// toward the target (in place while it points more than 0.5 rad off) and reverses at `speed`
+/// scaled by how well it points there; the laser check is along that reverse motion.
 BackOffStep back_off_step(const Pose2& odom_pose, Trail* trail,
                           const controller::ObstacleSet& obstacles, const BackOffLimits& limits);
 
