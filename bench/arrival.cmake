@@ -28,7 +28,10 @@ add_test(NAME arrival.subset
 set_tests_properties(arrival.subset PROPERTIES LABELS "server;integration" TIMEOUT 300)
 
 # The same subset on the simulated real base (50 ms delay, lag, drifting odometry, late laser):
-# only safety is asserted (zero violations and collisions); what it reaches is reported.
+# only safety is asserted (zero violations and collisions); what it reaches is reported. No
+# minimum yet: on odometry alone the drift decides (office-s101 0/3 on this subset); with laser
+# localization in the loop the same pairs were all reached (docs/benchmarks.md "Arrival", "Real
+# base"), so assert a minimum here once localization in the offline loop is on.
 add_test(NAME arrival.subset_real_base
          COMMAND safenav-arrival --families real,office,hall --seeds 101 --pairs 3
                  --only "nav2_depot|aws_small_house|office|hall" --min-reached 0
