@@ -225,6 +225,11 @@ nlohmann::json to_json(const MissionReport& r) {
                      {"pose_error_max_m", finite_or_null(g.pose_error_max_m)},
                      {"heading_error_rms_deg",
                       finite_or_null(g.heading_error_rms_rad * 180.0 / 3.14159265358979323846)},
+                     {"recoveries_helped",
+                      {{"replan", g.recoveries_helped[0]},
+                       {"back_off_avoid", g.recoveries_helped[1]},
+                       {"other_side", g.recoveries_helped[2]}}},
+                     {"true_goal_error_m", finite_or_null(g.true_goal_error_m)},
                      {"message", g.message}});
   }
   return {{"ok", r.ok},
@@ -255,6 +260,8 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
   // The ideal base applies a command at once: predicting over a delay it does not have would
   // only make the comparison unfair.
   if (options.ideal_sim) params.controller.actuation_delay = 0.0;
+  if (options.exact_odometry && !options.ideal_sim)
+    sim.odometry_noise = hardware::sim::SimulationConfig::ideal().odometry_noise;
   sim.robot_radius = params.controller.robot_radius;
   sim.laser_mount = options.laser_mount;
   sim.laser = laser_geometry(options.laser_model);
@@ -335,7 +342,8 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     world.set_command(cmd);
     PlanRequest request;
     if (nav.take_plan_request(&request)) {
-      const maps::PlanResult result = planner->plan(request.start, request.goal);
+      const maps::PlanResult result =
+          planner->plan(request.start, request.goal, avoid_zone(request));
       if (options.record_trace && !result.waypoints.empty()) {
         report.trace.routes.push_back(result.waypoints);
         report.trace.route_times.push_back(t);
@@ -464,6 +472,9 @@ MissionReport run_offline(const Mission& mission, const maps::OccupancyMap& map,
     g.perceived_min_clearance_m = rec.min_clearance;
     g.perceived_violations = rec.violations;
     g.recoveries = rec.recoveries;
+    g.recoveries_helped = rec.helped;
+    g.true_goal_error_m =
+        std::hypot(world.true_pose().x - step.goal.x, world.true_pose().y - step.goal.y);
     g.message = rec.message.c_str();
     if (rec.result == GoalResult::Reached) {
       g.result = "reached";

@@ -3,6 +3,7 @@
 // and the offline runner that steps the Navigator and a SimulatedWorld as fast as the CPU
 // allows, producing the per-goal report (reached, time, path length, clearance, violations).
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -78,6 +79,12 @@ struct GoalReport {
   double pose_error_rms_m{NAN};
   double pose_error_max_m{NAN};
   double heading_error_rms_rad{NAN};
+  /// Recoveries after which the robot got past the stall, by step: re-plan, back-off + re-plan
+  /// avoiding the spot, back-off + the other side (docs/architecture.md "Stall recovery").
+  std::array<int, 3> recoveries_helped{};
+  /// [m] Offline: the simulator's TRUE position's distance from the goal when the goal ended
+  /// (the Navigator judges arrival on its own estimate, which drifts on the real base).
+  double true_goal_error_m{NAN};
   std::string message;
 };
 
@@ -144,6 +151,10 @@ struct OfflineOptions {
   /// every safety figure is stated for); true = SimulationConfig::ideal() (no delay, exact
   /// odometry, instantaneous scans), for comparisons.
   bool ideal_sim{false};
+  /// The real base's delay, lag and laser timing, but odometry that is the true pose (what a
+  /// working localization would give the Navigator): separates drift from the rest when
+  /// measuring arrival. Ignored with ideal_sim.
+  bool exact_odometry{false};
   /// MCAP recording of the run (every cycle's frame, the map, events, goals and parameter
   /// steps), time stamped `record_epoch_ns` + simulated time. Null = none.
   recording::Recorder* recorder{nullptr};

@@ -50,6 +50,10 @@ maps::PlannerConfig planner_config(const ServerParams& params, unsigned seed,
   return config;
 }
 
+maps::AvoidZone avoid_zone(const PlanRequest& request) {
+  return {{request.avoid_x, request.avoid_y}, request.avoid_radius, request.avoid_penalty};
+}
+
 void to_outcome(const maps::PlanResult& result, std::uint64_t id, PlanOutcome* out) {
   out->id = id;
   out->plan_time_s = result.plan_time_s;
@@ -188,16 +192,17 @@ maps::PlanResult PlannerWorker::plan_route(const PlanRequest& request, std::stop
   // (No field: a new map whose roadmap is still being built; the old roadmap answers alone.)
   if (!planning_clearance_ || planning_clearance_ == clearance_ ||
       planner_->is_valid(request.start.x, request.start.y)) {
-    return planner_->plan(request.start, request.goal, stop);
+    return planner_->plan(request.start, request.goal, avoid_zone(request), stop);
   }
   // The start is inside a keepout zone (or too close to one): leave it the shortest way, then
   // route from where it ends.
   const double required = planner_->config().required_clearance();
   const std::vector<maps::Point2> exit = maps::keepout_exit(
       *clearance_, *planning_clearance_, required, {request.start.x, request.start.y});
-  if (exit.size() < 2) return planner_->plan(request.start, request.goal, stop);
+  if (exit.size() < 2)
+    return planner_->plan(request.start, request.goal, avoid_zone(request), stop);
   const Pose2 from{exit.back().x, exit.back().y, request.start.yaw};
-  maps::PlanResult result = planner_->plan(from, request.goal, stop);
+  maps::PlanResult result = planner_->plan(from, request.goal, avoid_zone(request), stop);
   if (result.status != maps::PlanStatus::Exact) return result;
   std::vector<Pose2> route;
   for (std::size_t i = 0; i + 1 < exit.size(); ++i) {
