@@ -11,7 +11,9 @@ add_library(safenav_controller STATIC
   obstacles.cpp
   obstacle_tracker.cpp
   qp_problem.cpp
+  safety_envelope.cpp
   controller.cpp
+  teleop_filter.cpp
   route_follower.cpp
 )
 target_link_libraries(safenav_controller PUBLIC Eigen3::Eigen)

@@ -11,6 +11,7 @@
 #include "controller/obstacle_tracker.hpp"
 #include "controller/polar_state.hpp"
 #include "controller/qp_problem.hpp"
+#include "controller/safety_envelope.hpp"
 
 namespace safenav::controller {
 
@@ -50,82 +51,6 @@ const char* to_string(SteeringMode mode) {
   return mode == SteeringMode::GoToTarget ? "GoToTarget(z1)" : "Avoid(z2)";
 }
 
-namespace {
-
-bool finite(const Pose2& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.yaw);
-}
-
-bool valid(const ControlInput& in) {
-  if (!finite(in.pose) || !finite(in.goal) || !std::isfinite(in.velocity.v) ||
-      !std::isfinite(in.velocity.omega) || in.obstacles.size < 0 ||
-      in.obstacles.size > kMaxObstacles || !std::isfinite(in.command_delay) ||
-      !std::isfinite(in.scan_age) || !(in.speed_limit >= 0.0)) {
-    return false;
-  }
-  for (const Twist2& c : in.sent_commands) {
-    if (!std::isfinite(c.v) || !std::isfinite(c.omega)) return false;
-  }
-  for (const Obstacle& o : in.obstacles.view()) {
-    if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.radius) ||
-        !std::isfinite(o.vx) || !std::isfinite(o.vy) || o.radius < 0.0) {
-      return false;
-    }
-  }
-  return true;
-}
-
-/// Commands reachable from x0 within one period at rate limit `step`, intersected with the
-/// limits [lo, hi]. If they do not meet (a measured speed beyond the limits), the nearest limit:
-/// the base saturates to it and ramps at its own rate, so nothing outside the limits is sent.
-Interval reachable(double x0, double step, double lo, double hi) {
-  const double a = x0 - step;
-  const double b = x0 + step;
-  if (b < lo) return {lo, lo};
-  if (a > hi) return {hi, hi};
-  return {std::max(a, lo), std::min(b, hi)};
-}
-
-/// The element of [i.lo, i.hi] nearest zero: the strongest deceleration the base allows.
-double toward_zero(const Interval& i) { return std::clamp(0.0, i.lo, i.hi); }
-
-/// Smallest h over the fallback plan "command v = 0 and yaw rate `omega_cmd`" from `v`, on the
-/// given obstacles (moving at their velocity), sampled every 50 ms until the stop (at most 1.6 s
-/// from 0.8 m/s: 33 samples, so an Infeasible step stays within the step's time budget).
-double fallback_clearance(const Barrier* barriers, const Obstacle* obstacles, std::size_t n,
-                          const Twist2& v, double omega_cmd, const ControllerParams& p,
-                          double robot_radius) {
-  constexpr double kStep = 0.05;
-  Pose2 pose{};
-  Twist2 vel = v;
-  double worst = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < n; ++i) worst = std::min(worst, barriers[i].h);
-  for (double t = 0.0; t < 3.0 && (vel.v > 1e-4 || t == 0.0); t += kStep) {
-    const double v_next = std::max(0.0, vel.v - p.max_linear_acceleration * kStep);
-    const double w_next =
-        vel.omega + std::clamp(omega_cmd - vel.omega, -p.max_angular_acceleration * kStep,
-                               p.max_angular_acceleration * kStep);
-    const double vm = 0.5 * (vel.v + v_next);
-    const double wm = 0.5 * (vel.omega + w_next);
-    pose.x += vm * kStep * std::cos(pose.yaw + 0.5 * wm * kStep);
-    pose.y += vm * kStep * std::sin(pose.yaw + 0.5 * wm * kStep);
-    pose.yaw += wm * kStep;
-    vel = {v_next, w_next};
-    for (std::size_t i = 0; i < n; ++i) {
-      const Obstacle& o = obstacles[i];
-      const double ox = o.x + o.vx * (t + kStep);
-      const double oy = o.y + o.vy * (t + kStep);
-      const double gap = std::hypot(ox - pose.x, oy - pose.y) - robot_radius - o.radius;
-      // Same offset as the barrier (z_safe of that obstacle): h = gap - z.
-      const double z = barriers[i].d - robot_radius - o.radius - barriers[i].h;
-      worst = std::min(worst, gap - z);
-    }
-  }
-  return worst;
-}
-
-}  // namespace
-
 Controller::Controller(ControllerParams params) : params_(params) { validate(params_); }
 
 void Controller::set_params(const ControllerParams& params) {
@@ -163,61 +88,26 @@ ControlOutput Controller::step(const ControlInput& in) {
   // Every fault sends v = omega = 0: under an actuation delay the base brakes soonest that way
   // (the old v0 - aT, computed from a stale speed, lost clearance at one period of delay).
   const Twist2 zero{0.0, 0.0};
-  if (!valid(in)) {
+  SafetyEnvelope& env = envelope_;
+  build_safety_envelope(in, p, history_, &env, &out);
+  if (env.fault != ControlStatus::Ok) {
     solver_.reset();
-    return finish(ControlStatus::InvalidInput, zero);
+    return finish(env.fault, zero);
   }
-  for (const Obstacle& o : in.obstacles.view()) {
-    out.min_clearance =
-        std::min(out.min_clearance, std::hypot(o.x, o.y) - p.robot_radius - o.radius);
-  }
-  const double delay = in.command_delay >= 0.0 ? in.command_delay : p.actuation_delay;
-  out.delay = delay;
-  // (1 us of slack: a delay of exactly the bound, summed from periods, must pass.)
-  if (delay > p.max_actuation_delay + 1e-6) {
-    solver_.reset();
-    return finish(ControlStatus::DelayExceeded, zero);
-  }
-  if (in.scan_age < 0.0 || in.scan_age > p.max_scan_age + 1e-6) {
-    solver_.reset();
-    return finish(ControlStatus::ScanTooOld, zero);
-  }
-
-  // Move to the instant the new command takes effect: the commands in flight first.
   const double T = p.control_period;
-  const UnicycleLimits limits = p.limits();
-  const Prediction pred = in.sent_commands.empty()
-                              ? predict_over_delay(in.velocity, history_, delay, T, limits)
-                              : predict_over_delay(in.velocity, in.sent_commands, delay, T, limits);
-  out.predicted_velocity = pred.velocity;
-  const Pose2 pose = compose(in.pose, pred.pose);
-  // Ego-motion since the scan: base_link at the stamp, from the measured twist (exact arc).
-  const Pose2 at_scan = extrapolate_pose({0.0, 0.0, 0.0}, in.velocity, -in.scan_age);
-  // What the odometry and the prediction can be off (docs/controller.md §3.3): the speed error
-  // integrated over age + delay, an unknown acceleration during the age, the lag over the
-  // delay; the yaw the same way (it moves far points by distance x yaw error).
-  const double eps = p.speed_measurement_error / (1.0 - p.speed_measurement_error);
-  const double speed = std::max(std::abs(in.velocity.v), std::abs(pred.velocity.v));
-  const double yaw_rate = std::max(std::abs(in.velocity.omega), std::abs(pred.velocity.omega));
-  const double age = in.scan_age;
-  const double position_error = eps * speed * (age + delay) +
-                                0.5 * p.max_linear_acceleration * age * age +
-                                p.velocity_lag * p.max_linear_acceleration * delay;
-  const double yaw_error = eps * yaw_rate * (age + delay) +
-                           0.5 * p.max_angular_acceleration * age * age +
-                           p.velocity_lag * p.max_angular_acceleration * delay;
-  const ObstacleSet compensated = age > 0.0 || delay > 0.0 || position_error > 0.0
-                                      ? compensate_obstacles(in.obstacles, at_scan, pred.pose,
-                                                             age + delay, position_error, yaw_error)
-                                      : in.obstacles;
-
-  // Reachable command box: the base slews at most a T per period (notes §6).
-  // A speed zone lowers the forward limit; a robot faster than it brakes at the base's rate.
-  const Interval v_box = reachable(pred.velocity.v, p.max_linear_acceleration * T,
-                                   -p.max_reverse_speed, std::min(p.max_speed, in.speed_limit));
-  const Interval w_box = reachable(pred.velocity.omega, p.max_angular_acceleration * T,
-                                   -p.max_yaw_rate, p.max_yaw_rate);
-  const Twist2 brake{toward_zero(v_box), toward_zero(w_box)};
+  const Prediction& pred = env.pred;
+  const Pose2& pose = env.pose;
+  const Interval& v_box = env.v_box;
+  const Interval& w_box = env.w_box;
+  const Interval& w_range = env.w_range;
+  const Twist2& brake = env.brake;
+  const double v0 = env.v0;
+  const auto& barriers = env.barriers;
+  const auto& zeroing = env.zeroing;
+  const auto obstacles = env.obstacles.view();
+  const double forward_bound = env.forward_bound;
+  const double reverse_bound = env.reverse_bound;
+  const int most_violated = env.most_violated;
 
   if (!have_goal_ || in.goal.x != goal_.x || in.goal.y != goal_.y || in.goal.yaw != goal_.yaw) {
     have_goal_ = true;
@@ -226,82 +116,6 @@ ControlOutput Controller::step(const ControlInput& in) {
     have_anchor_ = false;
     solver_.reset();
   }
-
-  // Barriers and the braking-distance bound on the speed command, at the predicted state. The
-  // bound uses the largest true speed the measurement allows.
-  // A base that only slews toward its commands is never faster than the fastest of them, so
-  // the commands sent cap what the measurement error can hide (and keep consecutive plans
-  // consistent: cruising at the bound does not make the next step infeasible).
-  const double v0 = pred.velocity.v;
-  double v0_high = v0 >= 0.0 ? v0 * (1.0 + eps) : v0 * (1.0 - eps);
-  if (in.sent_commands.empty() ? history_.size() > 0 : true) {
-    double fastest = 0.0;
-    if (in.sent_commands.empty()) {
-      for (int k = 1; k <= history_.size(); ++k) fastest = std::max(fastest, history_.ago(k).v);
-    } else {
-      for (const Twist2& c : in.sent_commands) fastest = std::max(fastest, c.v);
-    }
-    if (v0 >= 0.0) v0_high = std::min(v0_high, std::max(v0, fastest));
-  }
-  // Two plans per obstacle. "Grow": this period's yaw-rate command may be anything reachable;
-  // the bound is computed for the heading cone the *next* step will need if the yaw rate grows
-  // (so cruising while a turn builds up does not make the next step infeasible). "Hold": the
-  // yaw rate does not grow this period; used when the grow plan leaves no reachable speed.
-  const double w_now = std::abs(pred.velocity.omega);
-  const BrakingModel braking_grow{T,
-                                  p.max_linear_acceleration,
-                                  std::min(p.max_yaw_rate, w_now + p.max_angular_acceleration * T),
-                                  p.max_yaw_rate,
-                                  p.max_angular_acceleration,
-                                  p.safety_margin,
-                                  p.velocity_lag};
-  BrakingModel braking_hold = braking_grow;
-  braking_hold.yaw_rate = w_now;
-  braking_hold.yaw_rate_held = true;
-  const double z_person = std::max(p.z_safe, p.z_safe_person);
-  std::array<Barrier, kMaxObstacles> barriers;
-  std::array<SpeedRow, kMaxObstacles> zeroing;  // unrelaxed zeroing rows, used twice below
-  const auto obstacles = compensated.view();
-  double forward_bound = std::numeric_limits<double>::infinity();
-  double forward_hold = std::numeric_limits<double>::infinity();
-  double reverse_bound = std::numeric_limits<double>::infinity();
-  int most_violated = -1;
-  for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    const Obstacle& o = obstacles[i];
-    const double z = o.person ? z_person : p.z_safe;
-    barriers[i] = barrier(o, p.robot_radius, z);
-    zeroing[i] = zeroing_row(barriers[i], p.cbf_alpha);
-    if (barriers[i].h < 0.0) {
-      out.in_safe_set = false;
-      if (most_violated < 0 || barriers[i].h < barriers[static_cast<std::size_t>(most_violated)].h)
-        most_violated = static_cast<int>(i);
-    }
-    forward_bound =
-        std::min(forward_bound, braking_speed_bound(barriers[i], v0_high, v_box.hi, braking_grow));
-    forward_hold =
-        std::min(forward_hold, braking_speed_bound(barriers[i], v0_high, v_box.hi, braking_hold));
-    if (p.max_reverse_speed > 0.0) {
-      // Backing up is driving forward in the mirrored frame.
-      Obstacle mirrored = o;
-      mirrored.x = -o.x;
-      mirrored.y = -o.y;
-      mirrored.vx = -o.vx;
-      mirrored.vy = -o.vy;
-      const Barrier mb = barrier(mirrored, p.robot_radius, z);
-      reverse_bound =
-          std::min(reverse_bound, braking_speed_bound(mb, -v0_high, -v_box.lo, braking_grow));
-    }
-  }
-  // The grow plan leaves no reachable speed but holding the yaw rate does: hold it.
-  Interval w_range = w_box;
-  if (forward_bound < v_box.lo && forward_hold >= v_box.lo) {
-    forward_bound = forward_hold;
-    w_range.lo = std::max(w_range.lo, -w_now);
-    w_range.hi = std::min(w_range.hi, w_now);
-    if (w_range.lo > w_range.hi) w_range = {pred.velocity.omega, pred.velocity.omega};
-  }
-  out.speed_bound = forward_bound;
-  out.recovering = most_violated >= 0;
 
   // Goal: arrival latch, final in-place turn, slow-down zone.
   const PolarState polar = polar_state(pose, in.goal);
@@ -506,11 +320,9 @@ ControlOutput Controller::step(const ControlInput& in) {
     double omega = qp_omega;
     if (std::abs(v0) > p.max_linear_acceleration * T) {
       omega = 0.0;
-      double best = fallback_clearance(barriers.data(), obstacles.data(), obstacles.size(),
-                                       pred.velocity, 0.0, p, p.robot_radius);
+      double best = fallback_clearance(env, pred.velocity, 0.0, p);
       for (double candidate : {-p.max_yaw_rate, p.max_yaw_rate}) {
-        const double c = fallback_clearance(barriers.data(), obstacles.data(), obstacles.size(),
-                                            pred.velocity, candidate, p, p.robot_radius);
+        const double c = fallback_clearance(env, pred.velocity, candidate, p);
         if (c > best + 1e-3) best = c, omega = candidate;
       }
     }

@@ -11,6 +11,7 @@
 #include "controller/obstacles.hpp"
 #include "controller/qp_problem.hpp"
 #include "controller/qp_solver.hpp"
+#include "controller/safety_envelope.hpp"
 
 namespace safenav::controller {
 
@@ -82,6 +83,31 @@ struct ControlOutput {
   double solve_time_us{0.0};  ///< [us] wall time of the whole step
 };
 
+/// What made the teleop safety filter change the operator's command (the first that applies,
+/// the speed before the yaw rate).
+enum class FilterLimit : std::uint8_t {
+  None,          ///< the command passed unchanged
+  BrakingBound,  ///< the braking-distance bound of an obstacle capped the speed
+  Barrier,       ///< a barrier row (zeroing or reciprocal CBF) of an obstacle capped the speed
+  Recovery,      ///< outside the safe set: recovery_speed caps the speed
+  Acceleration,  ///< the base cannot change its speed or yaw rate that fast in one period
+  SpeedLimit,    ///< max_speed (or max_reverse_speed > 0) reached
+  NoReverse,     ///< backing up asked for, but max_reverse_speed = 0 (the laser sees no rear)
+  YawRate,       ///< max_yaw_rate reached
+  Infeasible,    ///< no reachable speed keeps the braking distance: braking
+  Fault,         ///< invalid input, delay or scan age beyond the limits: stopped
+};
+const char* to_string(FilterLimit limit);
+
+/// The teleop safety filter's answer: the command to send and why it differs from the asked one.
+struct FilterOutput {
+  ControlOutput control;  ///< command, status, clearance, speed bound (no CLF terms)
+  Twist2 nominal;         ///< the operator's command, as given
+  FilterLimit limit{FilterLimit::None};
+  /// Index into ControlInput::obstacles of the obstacle behind `limit`, -1 if none.
+  int obstacle{-1};
+};
+
 /// The CLF-CBF-QP controller (docs/controller.md). Not thread safe: one per control loop.
 class Controller {
  public:
@@ -90,6 +116,12 @@ class Controller {
 
   /// One control period. Never throws; bad input gives InvalidInput and the brake command.
   ControlOutput step(const ControlInput& input);
+
+  /// The teleop safety filter: minimises |u - nominal|^2 over u = (v, omega) subject to the
+  /// same barrier rows, braking-distance bound, reachable box and limits as step() (the same
+  /// SafetyEnvelope), so an operator's command cannot take the robot into z_safe. `in.goal` is
+  /// not used. Never throws; bad input (or a non-finite nominal) gives the zero command.
+  FilterOutput filter(const ControlInput& input, const Twist2& nominal);
 
   /// Replaces the parameters (validated first: throws and keeps the old ones if invalid).
   void set_params(const ControllerParams& params);
@@ -111,6 +143,9 @@ class Controller {
   /// every optimum has them active (see QpSolverOptions::cold_start_rows).
   QpSolver solver_{QpSolverOptions{.cold_start_rows = kFirstBarrierRow}};
   QpProblem problem_;
+  SafetyEnvelope envelope_{};  ///< the last step's or filter's (kept here: 5 kB, off the stack)
+  QpSolver filter_solver_{};   ///< the teleop filter's 2-variable QP (its own warm start)
+  QpProblem filter_problem_;
   SteeringMode mode_{SteeringMode::GoToTarget};
   int tangent_side_{1};
   /// The obstacle the avoid mode steers around, in the frame of ControlInput::pose, so that

@@ -63,7 +63,7 @@ set_tests_properties(controller.qp_vs_cvxopt PROPERTIES
 foreach(t test_derivatives test_controller_params test_obstacles test_unicycle_model
           test_controller test_braking test_route_follower test_controller_no_alloc
           test_obstacle_tracker test_freezes
-          test_delay_prediction)
+          test_delay_prediction test_teleop_filter)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE safenav_controller_sim GTest::gmock GTest::gtest_main)
   gtest_discover_tests(${t} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
