@@ -12,6 +12,7 @@ add_library(safenav_maps STATIC
   zone_planning.cpp
   distance_field.cpp
   clearance_map.cpp
+  clearance_overlay.cpp
   laser_geometry.cpp
   laser_simulator.cpp
   laser_trace.cpp

@@ -6,6 +6,7 @@ add_library(safenav_api STATIC
   ws_server.cpp
   ws_session.cpp
   http_api.cpp
+  plot_history.cpp
   foxglove_session.cpp
   recording_tap.cpp
   replay_server.cpp

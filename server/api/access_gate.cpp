@@ -53,6 +53,8 @@ json requested_value(const Command& cmd) {
       return {{"to", cmd.target}};
     case Op::Subscribe:
       return {{"rate_hz", cmd.rate_hz}};
+    case Op::Teleop:
+      return {{"v", cmd.twist.v}, {"omega", cmd.twist.omega}};
     default:
       return nullptr;
   }
@@ -60,7 +62,12 @@ json requested_value(const Command& cmd) {
 
 // Operations whose outcome does not change anything: not audited (a viewer's 20 Hz stream
 // of heartbeats would drown the trail).
-bool audited(Op op) { return op != Op::GetParams && op != Op::Subscribe && op != Op::Heartbeat; }
+// Teleop arrives at 10 Hz while a key is held: its start and end are the Navigator's events
+// (in the run log), a refused one is still audited.
+bool audited(Op op, bool accepted) {
+  return op != Op::GetParams && op != Op::Subscribe && op != Op::Heartbeat &&
+         (op != Op::Teleop || !accepted);
+}
 
 // Hand-over targets listed in the control object (the rest are only counted).
 constexpr std::size_t kMaxListedOperators = 8;
@@ -117,6 +124,8 @@ security::Operation operation_of(Op op) {
     case Op::LeaseRequest:
       // Asking needs what taking needs: the operator role.
       return Operation::lease_acquire;
+    case Op::Teleop:
+      return Operation::teleop;
     case Op::GetParams:
     case Op::Subscribe:
     case Op::Heartbeat:
@@ -265,7 +274,7 @@ void AccessGate::stop_robot(const std::string& why) {
 
 void AccessGate::audit(const SessionInfo& session, const Command& cmd, const Reply& reply,
                        const json& old_value) {
-  if (audit_ == nullptr || !audited(cmd.op)) return;
+  if (audit_ == nullptr || !audited(cmd.op, reply.ok)) return;
   logging::AuditEntry e;
   if (const auto p = acl_.principal(session.id)) e.principal = p->name;
   e.session = session.id;

@@ -68,6 +68,9 @@ bool command_for(std::string_view route, const json& body, json* message) {
     (*message)["op"] = "mission";
   } else if (route == "/params") {
     *message = {{"op", "set_params"}, {"values", body}};
+  } else if (route == "/teleop") {
+    *message = body.is_object() ? body : json::object();
+    (*message)["op"] = "teleop";
   } else if (route == "/cancel" || route == "/pause" || route == "/resume" || route == "/release" ||
              route == "/estop" || route == "/initial_pose") {
     if (route == "/initial_pose") {
@@ -125,6 +128,24 @@ Response handle(WsServer::Impl& im, const HttpTransaction& tx) {
       auto png = ok ? rt.zone_png(index) : nullptr;
       if (!png) return json_error(HTTP_STATUS_NOT_FOUND, "unavailable", "no such zone mask");
       return {HTTP_STATUS_OK, "image/png", std::string(png->begin(), png->end())};
+    }
+    if (route == "/clearance") {
+      json meta = rt.clearance_message();
+      if (meta.is_null()) {
+        return json_error(HTTP_STATUS_SERVICE_UNAVAILABLE, "unavailable",
+                          "no roadmap yet: the clearance overlay comes with the first one");
+      }
+      return {HTTP_STATUS_OK, "application/json", meta.dump()};
+    }
+    if (route == "/clearance.png") {
+      auto png = rt.clearance_png();
+      if (!png || png->empty())
+        return json_error(HTTP_STATUS_SERVICE_UNAVAILABLE, "unavailable",
+                          "no roadmap yet: the clearance overlay comes with the first one");
+      return {HTTP_STATUS_OK, "image/png", std::string(png->begin(), png->end())};
+    }
+    if (route == "/plots") {
+      return {HTTP_STATUS_OK, "application/json", im.plot_history.to_json()};
     }
     if (route == "/state") {
       auto frame = std::make_unique<TelemetryFrame>();

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "server/api/plot_history.hpp"
 #include "server/api/ws_server.hpp"
 #include "server/protocol/session.hpp"
 #include "server/protocol/telemetry.hpp"
@@ -106,6 +107,9 @@ struct WsServer::Impl {
   /// in) gets them as one "events" message, so a reload still shows why the robot paused.
   std::deque<std::string> event_history;
   static constexpr std::size_t kEventHistory = 200;
+  /// The plotted signals of the last 12 minutes (GET /api/v1/plots), sampled from the frames
+  /// this thread reads anyway.
+  PlotHistory plot_history;
 
   std::uint64_t telemetry_seen{0};
   std::unique_ptr<TelemetryFrame> frame{std::make_unique<TelemetryFrame>()};

@@ -271,6 +271,7 @@ void WsServer::Impl::on_wake() {
   record_on_wake(*this, notices, fresh);
   foxglove_on_wake(*this, notices, fresh);
   if (!fresh) return;
+  plot_history.add(*frame);
   const double runtime_period_s = frame->loop_period_ms * 1e-3;
   bool any_due = false;
   for (WsSession* s : sessions) {

@@ -131,7 +131,10 @@ void ControlLoop::cycle(double t) {
   const bool have_scan = laser_.copy_latest_scan(&scan_);
   const Twist2 command = navigator_.step(t, base, have_scan ? &scan_ : nullptr, frame_.get());
   base_.command(command);
-  nav_state_.store(navigator_.state());
+  // Driving by hand is a state of its own for the front end (set_initial_pose and load_map
+  // refuse it, as they refuse navigation).
+  nav_state_.store(navigator_.teleop_active() && !navigator_.estop_engaged() ? NavState::Teleop
+                                                                             : navigator_.state());
 
   if (!have_pending_request_)
     have_pending_request_ = navigator_.take_plan_request(&pending_request_);

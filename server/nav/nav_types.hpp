@@ -22,7 +22,11 @@ enum class NavOp : std::uint8_t {
   Release,
   SetInitialPose,
   MapChanged,  ///< the planner has a new map or roadmap: routes must be re-planned
+  Teleop,      ///< drive by hand: `twist` through the safety filter for kTeleopValidity
 };
+
+/// [s] A teleop command drives the robot this long unless renewed; then the robot stops.
+inline constexpr double kTeleopValidity = 0.5;
 
 /// One command for the control thread.
 struct NavCommand {
@@ -31,6 +35,7 @@ struct NavCommand {
   int goal_count{0};
   std::array<Pose2, protocol::kMaxMissionGoals> goals{};  ///< Mission
   FixedText reason;                                       ///< Estop
+  Twist2 twist;  ///< Teleop: the operator's command (base_link) [m/s, rad/s]
 };
 
 /// A route query the Navigator wants answered (by the planner worker, or synchronously).

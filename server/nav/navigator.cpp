@@ -81,6 +81,7 @@ struct Navigator::Impl {
   std::array<Twist2, 16> sent{};
   int sent_count{0};
   bool stuck_reported{false};
+  double scan_stamp{0.0};  ///< [s] time stamp of this cycle's scan (when it is fresh)
   void remember_sent(const Twist2& command) {
     std::copy(sent.begin() + 1, sent.end(), sent.begin());
     sent.back() = command;
@@ -287,6 +288,12 @@ void Navigator::handle(const NavCommand& cmd, double t) {
       cmd.op == NavOp::Cancel) {
     fault_.assign("");
   }
+  // Any other decision of an operator ends driving by hand first (the robot then brakes,
+  // resumes the goal, drives the new one, or stays stopped).
+  if (cmd.op != NavOp::Teleop && cmd.op != NavOp::SetInitialPose && cmd.op != NavOp::MapChanged &&
+      teleop_active()) {
+    end_teleop(t, cmd.op == NavOp::Estop ? nullptr : "teleop ended by another command");
+  }
   switch (cmd.op) {
     case NavOp::Goal:
     case NavOp::Mission: {
@@ -355,7 +362,64 @@ void Navigator::handle(const NavCommand& cmd, double t) {
         request_plan(t);
       }
       return;
+    case NavOp::Teleop:
+      start_teleop(cmd.twist, t);
+      return;
   }
+}
+
+void Navigator::start_teleop(const Twist2& twist, double t) {
+  if (estop_) return;  // (the Runtime refuses it first; a queued one is dropped here)
+  if (!teleop_active()) {
+    if (state_ == NavState::Driving || state_ == NavState::Planning) {
+      // The goal is kept: Resume drives it again from wherever the operator left the robot.
+      state_ = NavState::Paused;
+      emit(EventLevel::Info, t,
+           "paused: teleop took over (press Resume to continue the goal from here)");
+    }
+    emit(EventLevel::Info, t, "teleop: driving by hand through the safety filter");
+    impl_->controller.reset();
+  }
+  teleop_request_ = twist;
+  teleop_until_ = t + kTeleopValidity;
+}
+
+void Navigator::end_teleop(double t, const char* why) {
+  teleop_until_ = -1e308;
+  teleop_request_ = {};
+  teleop_limit_ = "none";
+  teleop_has_obstacle_ = false;
+  impl_->controller.reset();
+  if (why != nullptr) emit(EventLevel::Info, t, "%s", why);
+}
+
+Twist2 Navigator::teleop_step(const hardware::BaseState& base, bool inputs_ok, double t) {
+  controller::ControlOutput& out = impl_->last_output;
+  if (!inputs_ok) {
+    // No fresh laser or base state: nothing can be shown safe, so nothing moves.
+    teleop_limit_ = "fault";
+    teleop_has_obstacle_ = false;
+    return {};
+  }
+  controller::ControlInput in;
+  in.pose = pose_;
+  in.velocity = base.velocity;
+  in.goal = pose_;  // (unused by the filter)
+  in.obstacles = impl_->obstacles;
+  // The same loop timing as navigation (see step()): odometry age plus actuation delay, the
+  // scan's age at the odometry, the commands still in flight.
+  in.command_delay = params_.controller.actuation_delay + std::max(0.0, t - base.stamp);
+  in.scan_age = std::max(0.0, base.stamp - impl_->scan_stamp);
+  in.sent_commands = impl_->sent_commands();
+  const controller::FilterOutput f = impl_->controller.filter(in, teleop_request_);
+  out = f.control;
+  teleop_limit_ = controller::to_string(f.limit);
+  teleop_has_obstacle_ = f.obstacle >= 0 && f.obstacle < impl_->obstacles.size;
+  if (teleop_has_obstacle_) {
+    const auto& o = impl_->obstacles.items[static_cast<std::size_t>(f.obstacle)];
+    teleop_obstacle_ = compose(pose_, Pose2{o.x, o.y, 0.0});
+  }
+  return finite(f.control.command) ? f.control.command : Twist2{};
 }
 
 void Navigator::on_plan_outcome(const PlanOutcome& outcome, double t) {
@@ -444,6 +508,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
     view.range_max = scan->range_max;
     view.sensor_pose = config_.laser_mount;
     impl_->obstacles = controller::extract_obstacles(view, extraction(cp), &impl_->row_beams);
+    impl_->scan_stamp = scan->stamp;
   }
   if (scan_ok && base_ok && cp.track_obstacles != 0) {
     // Moving obstacles get their velocity. The tracker needs base_link in odom when the scan
@@ -459,7 +524,13 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   controller::ControlOutput& out = impl_->last_output;
   out = controller::ControlOutput{};
   out.min_clearance = INFINITY;
-  if (state_ == NavState::Driving && base_ok && scan_ok && !estop_) {
+  if (teleop_active() && t >= teleop_until_) {
+    end_teleop(t, "teleop ended: no command for 0.5 s: robot stopped");
+  }
+  if (teleop_active() && !estop_) {
+    command = teleop_step(base, base_ok && scan_ok, t);
+    if (state_ == NavState::Paused) impl_->route.hold(pose_, t);
+  } else if (state_ == NavState::Driving && base_ok && scan_ok && !estop_) {
     RouteProgress& route = impl_->route;
     StallRecovery& recovery = impl_->recovery;
     route.update(pose_, cp.waypoint_pass_radius);
@@ -603,7 +674,7 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   f.pose = pose_;
   f.velocity = base.velocity;
   f.command = command;
-  f.nav = estop_ ? NavState::EStop : state_;
+  f.nav = estop_ ? NavState::EStop : teleop_active() ? NavState::Teleop : state_;
   f.mode_z2 = impl_->controller.mode() == controller::SteeringMode::Avoid;
   f.qp_status = controller::to_string(out.qp_status);
   f.control_status = controller::to_string(out.status);
@@ -653,6 +724,13 @@ Twist2 Navigator::step(double t, const hardware::BaseState& base, const hardware
   f.estop = estop_;
   f.estop_reason = estop_reason_;
   f.fault = fault_;
+  f.teleop = teleop_active() && !estop_;
+  f.teleop_request = teleop_request_;
+  f.teleop_limit = teleop_limit_;
+  f.teleop_has_obstacle = teleop_has_obstacle_;
+  f.teleop_obstacle_x = teleop_obstacle_.x;
+  f.teleop_obstacle_y = teleop_obstacle_.y;
+  f.teleop_expires_in = f.teleop ? std::max(0.0, teleop_until_ - t) : 0.0;
   return command;
 }
 

@@ -85,6 +85,8 @@ class Navigator {
   bool take_event(NavEvent* out);
 
   NavState state() const { return state_; }
+  /// True while a teleop command drives the robot (until kTeleopValidity after the last one).
+  bool teleop_active() const { return teleop_until_ > -1e300; }
   bool estop_engaged() const { return estop_; }
   /// The pose estimate in the map frame (odometry composed with the initial pose).
   Pose2 pose() const { return pose_; }
@@ -107,6 +109,12 @@ class Navigator {
   void latch_fault(double t, const char* what);
   /// The speed zones' limit for this step [m/s] (+inf: none): see the .cpp.
   double speed_zone_limit(const Twist2& velocity, double t);
+  /// Takes a teleop command: pauses a goal being driven, (re)starts the validity window.
+  void start_teleop(const Twist2& twist, double t);
+  /// Ends teleop (expired, or another command took over); `why` is the event, nullptr: none.
+  void end_teleop(double t, const char* why);
+  /// One teleop cycle: the operator's command through the controller's safety filter.
+  Twist2 teleop_step(const hardware::BaseState& base, bool inputs_ok, double t);
 
   std::unique_ptr<Impl> impl_;  // controller and route follower (allocated once, here)
   ServerParams params_;
@@ -144,6 +152,12 @@ class Navigator {
   std::uint64_t last_scan_seq_{0};
   bool stale_reported_{false};
   bool base_lost_reported_{false};
+  // Teleop: the operator's command and until when it is valid (-inf: not driving by hand).
+  double teleop_until_{-1e308};
+  Twist2 teleop_request_;
+  const char* teleop_limit_{"none"};  ///< what the filter changed the last command for
+  bool teleop_has_obstacle_{false};
+  Pose2 teleop_obstacle_;     ///< map frame
   FixedText fault_;           ///< device fault that paused navigation; cleared by the next command
   double fault_since_{-1.0};  ///< [s] start of the current device fault (< 0: none)
 };

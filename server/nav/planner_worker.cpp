@@ -218,6 +218,11 @@ std::shared_ptr<const maps::OccupancyMap> PlannerWorker::map() const {
   return map_;
 }
 
+std::shared_ptr<const ClearanceOverlay> PlannerWorker::clearance_overlay() const {
+  std::lock_guard lock(mutex_);
+  return overlay_;
+}
+
 std::vector<PlannerNotice> PlannerWorker::take_notices() {
   std::lock_guard lock(mutex_);
   std::vector<PlannerNotice> out;
@@ -262,7 +267,19 @@ bool PlannerWorker::rebuild(const std::shared_ptr<const maps::OccupancyMap>& map
   planner_ = std::move(planner);
   planning_clearance_ = std::move(planning);
   planning_zones_ = zones;
-  roadmap_version_.fetch_add(1);
+  // The overlay is drawn here, on this thread, from the field the roadmap was built on (keepout
+  // zones included) with its bands (a few ms per megacell, beside a build of 0.1-1 s), so the
+  // network thread only hands it out.
+  auto overlay = std::make_shared<ClearanceOverlay>();
+  const maps::PlannerConfig& pc = planner_->config();
+  overlay->bands = {pc.robot_radius, pc.z_safe, pc.margin};
+  overlay->png = maps::encode_clearance_png(*planning_clearance_, overlay->bands);
+  overlay->roadmap_version = roadmap_version_.fetch_add(1) + 1;
+  overlay->frame = planning_clearance_->frame();
+  {
+    std::lock_guard lock(mutex_);
+    overlay_ = std::move(overlay);
+  }
   notice(report.status == maps::PlanStatus::Exact ? EventLevel::Info : EventLevel::Warn,
          "roadmap ready: " + std::to_string(report.milestones) + " milestones, " +
              std::to_string(report.edges) + " edges, clearance " +

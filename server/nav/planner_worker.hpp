@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "maps/clearance_overlay.hpp"
 #include "maps/occupancy_map.hpp"
 #include "maps/roadmap_planner.hpp"
 #include "maps/zone_mask.hpp"
@@ -39,6 +40,15 @@ double free_area(const maps::ClearanceMap& clearance, double required);
 
 /// Converts a planner result to the fixed-capacity outcome handed to the Navigator.
 void to_outcome(const maps::PlanResult& result, std::uint64_t id, PlanOutcome* out);
+
+/// The clearance overlay of the roadmap in use (issue 19 item 3): its PNG (class per cell,
+/// maps/clearance_overlay.hpp), the bands it was classed with and the versions it belongs to.
+struct ClearanceOverlay {
+  std::uint64_t roadmap_version{0};
+  maps::GridFrame frame;  ///< the map's grid (size, resolution, origin)
+  maps::ClearanceBands bands;
+  std::vector<std::uint8_t> png;
+};
 
 /// A notice for operators (sent as an "event", or a "map" broadcast when a map was loaded).
 struct PlannerNotice {
@@ -104,6 +114,8 @@ class PlannerWorker {
   /// Any thread: the map routes are planned on.
   std::shared_ptr<const maps::OccupancyMap> map() const;
   std::uint64_t map_version() const { return map_version_.load(); }
+  /// Any thread: the overlay of the newest roadmap (null before the first one is built).
+  std::shared_ptr<const ClearanceOverlay> clearance_overlay() const;
   /// Any thread: notices since the last call.
   std::vector<PlannerNotice> take_notices();
   /// Called (on the worker thread) after a notice is queued, to wake the network thread.
@@ -142,6 +154,7 @@ class PlannerWorker {
   std::stop_source build_cancel_;                     // GUARDED_BY(mutex_)
   std::vector<PlannerNotice> notices_;                // GUARDED_BY(mutex_)
   ServerParams params_;                               // GUARDED_BY(mutex_)
+  std::shared_ptr<const ClearanceOverlay> overlay_;   // GUARDED_BY(mutex_)
 
   std::unique_ptr<maps::RoadmapPlanner> planner_;  // worker thread only
   // Worker thread only: the clearance field of clearance_map_ (depends on the map only).

@@ -41,6 +41,7 @@ constexpr OpName kOps[] = {
     {protocol::op::kLeaseAccept, Op::LeaseAccept},
     {protocol::op::kLeaseDecline, Op::LeaseDecline},
     {protocol::op::kLeaseRequest, Op::LeaseRequest},
+    {protocol::op::kTeleop, Op::Teleop},
 };
 
 CommandError error(ErrorCode code, std::string message, const json& id = nullptr,
@@ -435,6 +436,26 @@ ParseResult parse_command_json(const json& message) {
       }
       cmd.target = it->get<std::string>();
       if (cmd.target.size() > protocol::kMaxSessionIdLength) return invalid("to is too long");
+      break;
+    }
+    case Op::Teleop: {
+      if (!check_keys({"v", "omega"})) {
+        return invalid("unknown field '" + shorten(bad) +
+                       "' (teleop takes v [m/s], omega [rad/s])");
+      }
+      if (!read_number(message, "v", "", &cmd.twist.v, &why) ||
+          !read_number(message, "omega", "", &cmd.twist.omega, &why)) {
+        return invalid(why);
+      }
+      if (std::abs(cmd.twist.v) > protocol::kMaxTeleopSpeed) {
+        return invalid("v = " + format_number(cmd.twist.v) + " m/s is invalid: must be within +-" +
+                       format_number(protocol::kMaxTeleopSpeed) + " m/s");
+      }
+      if (std::abs(cmd.twist.omega) > protocol::kMaxTeleopYawRate) {
+        return invalid("omega = " + format_number(cmd.twist.omega) +
+                       " rad/s is invalid: must be within +-" +
+                       format_number(protocol::kMaxTeleopYawRate) + " rad/s");
+      }
       break;
     }
     case Op::Heartbeat:

@@ -38,6 +38,7 @@ enum class Op {
   LeaseAccept,    ///< accept an offer
   LeaseDecline,   ///< decline an offer (or, by the holder, a request; by the requester: withdraw)
   LeaseRequest,   ///< ask the holder for control (the holder answers with a handover)
+  Teleop,         ///< drive by hand: {v, omega} through the safety filter, valid 0.5 s
 };
 
 /// True for the ops the network front end handles with the access controller itself (they
@@ -69,6 +70,7 @@ struct Command {
   std::string token;                            ///< auth (never logged)
   std::string target;                           ///< lease_handover: the receiving session id
   double rate_hz{protocol::kDefaultRateHz};     ///< subscribe, kMinRateHz..kMaxRateHz
+  Twist2 twist;  ///< teleop [m/s, rad/s], |v| <= kMaxTeleopSpeed, |omega| <= kMaxTeleopYawRate
 };
 
 /// Why a message was refused; `id` and `op` are echoed when they could be read.

@@ -33,6 +33,10 @@ inline constexpr double kDefaultRateHz = 20.0;
 inline constexpr double kMaxCoordinate = 1.0e5;
 /// [rad] Largest |yaw| accepted in a pose (then wrapped to (-pi, pi]).
 inline constexpr double kMaxYaw = 100.0;
+/// Largest |v| [m/s] and |omega| [rad/s] a teleop command may ask for: beyond any base, so a
+/// larger number is a client bug (the safety filter clamps to the configured limits anyway).
+inline constexpr double kMaxTeleopSpeed = 2.0;
+inline constexpr double kMaxTeleopYawRate = 4.0;
 
 namespace op {
 inline constexpr std::string_view kGoal = "goal";
@@ -56,6 +60,7 @@ inline constexpr std::string_view kLeaseHandover = "lease_handover";
 inline constexpr std::string_view kLeaseAccept = "lease_accept";
 inline constexpr std::string_view kLeaseDecline = "lease_decline";
 inline constexpr std::string_view kLeaseRequest = "lease_request";
+inline constexpr std::string_view kTeleop = "teleop";
 }  // namespace op
 
 namespace type {

@@ -24,6 +24,8 @@ const char* to_string(NavState state) {
       return "failed";
     case NavState::EStop:
       return "estop";
+    case NavState::Teleop:
+      return "teleop";
   }
   return "unknown";
 }
@@ -97,6 +99,17 @@ nlohmann::json state_message(const TelemetryFrame& f, bool with_scan) {
                                               {"route_count", f.route_targets},
                                               {"recovery", f.recovery_phase}}
                              : nlohmann::json(nullptr);
+  m["teleop"] =
+      f.teleop
+          ? nlohmann::json{{"request",
+                            {{"v", f.teleop_request.v}, {"omega", f.teleop_request.omega}}},
+                           {"command", {{"v", f.command.v}, {"omega", f.command.omega}}},
+                           {"limit", f.teleop_limit},
+                           {"obstacle", f.teleop_has_obstacle ? nlohmann::json{f.teleop_obstacle_x,
+                                                                               f.teleop_obstacle_y}
+                                                              : nlohmann::json(nullptr)},
+                           {"expires_in", f.teleop_expires_in}}
+          : nlohmann::json(nullptr);
   m["loop"] = {{"period_ms", f.loop_period_ms},
                {"overruns", f.overruns},
                {"last_cycle_ms", f.last_cycle_ms}};

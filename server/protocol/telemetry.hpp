@@ -16,7 +16,16 @@ inline constexpr int kMaxTelemetryBeams = 1441;
 inline constexpr int kMaxTelemetryRoute = 256;
 inline constexpr int kMaxTextLength = 160;
 
-enum class NavState : std::uint8_t { Idle, Planning, Driving, Paused, Reached, Failed, EStop };
+enum class NavState : std::uint8_t {
+  Idle,
+  Planning,
+  Driving,
+  Paused,
+  Reached,
+  Failed,
+  EStop,
+  Teleop,  ///< an operator drives by hand (a goal, if any, is paused meanwhile)
+};
 const char* to_string(NavState state);
 
 /// A fixed-capacity, NUL-terminated string for frames and events.
@@ -79,6 +88,14 @@ struct TelemetryFrame {
   int route_index{0};        ///< target point of the followed route (0 = first)
   int route_targets{0};      ///< points of the followed route (legs split, 0 = no route yet)
   const char* recovery_phase{"idle"};  ///< static string from to_string(RecoveryPhase)
+  // Teleop (sent as "teleop" while active; issue 19 item 1). The command sent is `command`.
+  bool teleop{false};
+  Twist2 teleop_request;             ///< what the operator asked for
+  const char* teleop_limit{"none"};  ///< static string from to_string(FilterLimit)
+  bool teleop_has_obstacle{false};   ///< the limit came from one obstacle, at teleop_obstacle
+  double teleop_obstacle_x{0.0};     ///< [m] map frame
+  double teleop_obstacle_y{0.0};     ///< [m] map frame
+  double teleop_expires_in{0.0};     ///< [s] until the robot stops unless a command renews it
 };
 
 /// The "state" message; the scan is included only when `with_scan`.

@@ -285,6 +285,10 @@ json command_fields(const server::Command& cmd) {
     case Op::LeaseHandover:
       c["target"] = cmd.target;
       break;
+    case Op::Teleop:
+      c["v"] = cmd.twist.v;
+      c["omega"] = cmd.twist.omega;
+      break;
     default:
       break;  // Auth: the token is a secret and stays out of recordings
   }

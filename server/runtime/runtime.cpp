@@ -84,7 +84,8 @@ struct Runtime::Impl {
   }
   bool navigating() const {
     const NavState s = loop->nav_state();
-    return s == NavState::Planning || s == NavState::Driving || s == NavState::Paused;
+    return s == NavState::Planning || s == NavState::Driving || s == NavState::Paused ||
+           s == NavState::Teleop;
   }
   Reply check_in_map(const Pose2& p, const std::string& what) const {
     const auto map = planner->map();
@@ -241,7 +242,8 @@ std::filesystem::path Runtime::Impl::resolve_map(const std::string& path, std::s
 
 Reply Runtime::Impl::execute(const Command& cmd) {
   NavCommand nav;
-  if ((cmd.op == Op::Goal || cmd.op == Op::Mission || cmd.op == Op::Resume) &&
+  if ((cmd.op == Op::Goal || cmd.op == Op::Mission || cmd.op == Op::Resume ||
+       cmd.op == Op::Teleop) &&
       loop->nav_state() == NavState::EStop) {
     return Reply::refused(ErrorCode::NotAllowed, "emergency stop engaged: release it first");
   }
@@ -275,6 +277,10 @@ Reply Runtime::Impl::execute(const Command& cmd) {
     case Op::Release:
       nav.op = NavOp::Release;
       return submit(nav, {});
+    case Op::Teleop:
+      nav.op = NavOp::Teleop;
+      nav.twist = cmd.twist;
+      return submit(nav, {{"valid_s", kTeleopValidity}});
     case Op::Estop: {
       nav.op = NavOp::Estop;
       nav.reason.assign(cmd.reason.c_str());
@@ -503,6 +509,35 @@ void Runtime::drain_notices(std::vector<std::string>* out) {
 std::shared_ptr<const maps::OccupancyMap> Runtime::map() const { return impl_->planner->map(); }
 
 std::uint64_t Runtime::map_version() const { return impl_->planner->map_version(); }
+
+std::shared_ptr<const std::vector<std::uint8_t>> Runtime::clearance_png() const {
+  auto overlay = impl_->planner->clearance_overlay();
+  if (!overlay) return nullptr;
+  // Aliasing pointer: the PNG lives as long as the overlay it belongs to.
+  return {overlay, &overlay->png};
+}
+
+json Runtime::clearance_message() const {
+  auto overlay = impl_->planner->clearance_overlay();
+  if (!overlay) return nullptr;
+  const maps::ClearanceBands& b = overlay->bands;
+  const maps::GridFrame& f = overlay->frame;
+  return {{"version", overlay->roadmap_version},
+          {"width", f.width},
+          {"height", f.height},
+          {"resolution", f.resolution},
+          {"origin", {f.origin.x, f.origin.y, f.origin.yaw}},
+          {"bands",
+           {{"robot_radius", b.robot_radius},
+            {"z_safe", b.z_safe},
+            {"margin", b.margin},
+            {"keep_out", b.keep_out()},
+            {"required", b.required()}}},
+          // grey value of each class in the PNG (class x 85)
+          {"classes", {{"blocked", 0}, {"too_close", 85}, {"margin", 170}, {"free", 255}}},
+          {"image", std::string(protocol::kApiPrefix) +
+                        "/clearance.png?v=" + std::to_string(overlay->roadmap_version)}};
+}
 
 std::shared_ptr<const std::vector<std::uint8_t>> Runtime::map_png() const {
   std::lock_guard lock(impl_->png_mutex);

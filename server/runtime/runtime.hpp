@@ -90,6 +90,10 @@ class Runtime {
   /// The current map (immutable, shared) and its version (bumped by every load).
   std::shared_ptr<const maps::OccupancyMap> map() const;
   std::uint64_t map_version() const;
+  /// The clearance overlay of the roadmap in use (null before the first roadmap): its PNG and
+  /// the JSON the UI reads first ({"version", "bands", grid, "image"}).
+  std::shared_ptr<const std::vector<std::uint8_t>> clearance_png() const;
+  nlohmann::json clearance_message() const;
   /// PNG of the current map (grey: free 254, occupied 0, unknown 205).
   std::shared_ptr<const std::vector<std::uint8_t>> map_png() const;
 

@@ -41,6 +41,7 @@ const std::vector<AccessRule>& table() {
       {lease_handover, "lease_handover", false, {kOperator}, LeaseRule::holder, false},
       {lease_accept, "lease_accept", false, {kOperator}, LeaseRule::none, false},
       {lease_decline, "lease_decline", false, {kOperator, kViewer, kTuner}, LeaseRule::none, false},
+      {teleop, "teleop", false, {kOperator}, LeaseRule::holder, false},
   };
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (static_cast<std::size_t>(rows[i].op) != i) {

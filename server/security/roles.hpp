@@ -38,6 +38,7 @@ enum class Operation : std::uint8_t {
   lease_handover,    ///< offer the control lease to another session
   lease_accept,      ///< accept an offered control lease
   lease_decline,     ///< decline an offered control lease
+  teleop,            ///< drive by hand through the safety filter (a velocity command)
 };
 
 /// What the control lease must look like for an operation to go ahead.

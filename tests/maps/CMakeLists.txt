@@ -7,6 +7,7 @@ add_executable(test_maps
   test_occupancy_map.cpp
   test_map_errors.cpp
   test_clearance_map.cpp
+  test_clearance_overlay.cpp
   test_laser_simulator.cpp
   test_laser_tracers.cpp
   test_roadmap_planner.cpp

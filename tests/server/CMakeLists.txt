@@ -21,11 +21,22 @@ if(TARGET safenav_mission)
   target_link_libraries(server_depot_mission_test PRIVATE safenav_mission GTest::gtest_main)
   safenav_discover_tests(server_depot_mission_test LABELS "server;integration"
                          PROPERTIES TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+  # Teleop: validity and expiry, goal pause, and full speed at walls on the simulated real base.
+  add_executable(server_teleop_test teleop_test.cpp)
+  target_link_libraries(server_teleop_test PRIVATE safenav_nav GTest::gmock_main)
+  safenav_discover_tests(server_teleop_test LABELS "server;integration" PROPERTIES DISCOVERY_TIMEOUT 60)
   # Own executable: it replaces the global operator new (per-thread allocation counter).
   add_executable(server_control_loop_no_alloc_test control_loop_no_alloc_test.cpp)
   target_link_libraries(server_control_loop_no_alloc_test PRIVATE safenav_runtime GTest::gtest_main)
   safenav_discover_tests(server_control_loop_no_alloc_test LABELS "server;integration"
                          DISCOVERY_TIMEOUT 60)
+endif()
+
+if(TARGET safenav_api)
+  # The plot history the server keeps for reloaded pages (GET /api/v1/plots).
+  add_executable(server_plot_history_test plot_history_test.cpp)
+  target_link_libraries(server_plot_history_test PRIVATE safenav_api GTest::gtest_main)
+  safenav_discover_tests(server_plot_history_test LABELS "server;unit" PROPERTIES DISCOVERY_TIMEOUT 60)
 endif()
 
 if(TARGET safenav-mission)

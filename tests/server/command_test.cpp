@@ -92,6 +92,21 @@ TEST(Command, EveryOpOfTheProtocolParses) {
   EXPECT_EQ(to_string(Op::LeaseRequest), "lease_request");
 }
 
+TEST(Command, TeleopTakesVAndOmegaWithinSaneBounds) {
+  const Command c = ok(R"({"op":"teleop","v":0.4,"omega":-0.3})");
+  EXPECT_EQ(c.op, Op::Teleop);
+  EXPECT_DOUBLE_EQ(c.twist.v, 0.4);
+  EXPECT_DOUBLE_EQ(c.twist.omega, -0.3);
+  EXPECT_FALSE(is_session_op(Op::Teleop));
+  EXPECT_THAT(bad(R"({"op":"teleop","v":0.4})").message, HasSubstr("omega is missing"));
+  EXPECT_THAT(bad(R"({"op":"teleop","v":"fast","omega":0})").message,
+              HasSubstr("v must be a number"));
+  EXPECT_THAT(bad(R"({"op":"teleop","v":2.5,"omega":0})").message, HasSubstr("v = 2.5 m/s"));
+  EXPECT_THAT(bad(R"({"op":"teleop","v":0,"omega":-9})").message, HasSubstr("omega = -9"));
+  EXPECT_THAT(bad(R"({"op":"teleop","v":0,"w":0})").message, HasSubstr("unknown field 'w'"));
+  (void)bad(R"({"op":"teleop","v":1e999,"omega":0})");  // infinite: refused either way
+}
+
 TEST(Command, LeaseRequestTakesNoFields) {
   const CommandError e = bad(R"({"op":"lease_request","to":"s1"})");
   EXPECT_EQ(e.code, ErrorCode::InvalidField);

@@ -1,4 +1,5 @@
-// The control loop's cycle never touches the heap: idle, planning, driving and arriving. The
+// The control loop's cycle never touches the heap: idle, planning, driving, arriving and
+// driving by hand (teleop through the safety filter, then its expiry). The
 // real ControlLoop runs on its thread with the simulated devices, the planner worker and a goal;
 // operator new counts per thread, and the loop's wake-up hook (called once per cycle, on the
 // control thread) records how many allocations that thread made since the previous cycle.
@@ -120,6 +121,17 @@ void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // a few cycles after arriving
+  // Then driving by hand: teleop at 10 Hz for 1.5 s (the safety filter every cycle), then the
+  // command expires.
+  const bool reached = loop.nav_state() == NavState::Reached;
+  for (int i = 0; i < 15; ++i) {
+    NavCommand teleop;
+    teleop.op = NavOp::Teleop;
+    teleop.twist = {0.3, 0.2};
+    loop.submit(teleop);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // expired: stopped
   loop.stop();
   planner.stop();
 
@@ -131,12 +143,15 @@ void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones) {
       states += std::to_string(i) + ":" + to_string(records[i].state) + " ";
   }
   ASSERT_TRUE(drove) << "the robot never drove; events: " << events << "states: " << states;
-  EXPECT_EQ(loop.nav_state(), NavState::Reached);
+  EXPECT_TRUE(reached);
+  EXPECT_NE(loop.nav_state(), NavState::Teleop) << "teleop expired";
   ASSERT_GT(count, 20u);
   int driving = 0;
+  int teleop = 0;
   // Cycle 0 includes the thread's start-up; from then on not one allocation.
   for (std::size_t i = 1; i < count; ++i) {
     driving += records[i].state == NavState::Driving ? 1 : 0;
+    teleop += records[i].state == NavState::Teleop ? 1 : 0;
     EXPECT_EQ(records[i].allocations, 0)
         << "cycle " << i << " (state " << to_string(records[i].state) << ") allocated";
   }
@@ -144,6 +159,7 @@ void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones) {
   if (zones) {
     EXPECT_NE(events.find("speed zone: limit 0.40 m/s"), std::string::npos) << events;
   }
+  EXPECT_GT(teleop, 10);
 }
 
 }  // namespace

@@ -20,7 +20,7 @@ const std::vector<Operation> kAllOps = {
     cancel,        pause,         resume,         set_initial_pose,
     estop,         release,       set_params,     load_map,
     lease_acquire, lease_release, lease_handover, lease_accept,
-    lease_decline};
+    lease_decline, teleop};
 
 // The policy from the issue: viewer watches; operator drives (goals, missions, cancel, pause,
 // resume, initial pose, the lease, releasing the e-stop); tuner changes parameters and maps;
@@ -34,7 +34,8 @@ std::set<Operation> expected_for(Role role) {
               goal,           mission,       cancel,
               pause,          resume,        set_initial_pose,
               release,        lease_acquire, lease_release,
-              lease_handover, lease_accept,  lease_decline};
+              lease_handover, lease_accept,  lease_decline,
+              teleop};
     case Role::tuner:
       return {auth, watch, estop, set_params, load_map, lease_decline};
   }
