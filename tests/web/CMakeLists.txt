@@ -6,7 +6,7 @@ set(SAFENAV_CHROMIUM /usr/bin/chromium CACHE FILEPATH "Chromium used by the brow
 
 if(TARGET safenav AND SAFENAV_NODE)
   set(artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-  foreach(name load goal interaction params estop reconnect access origin defects console zones)
+  foreach(name load goal interaction params estop reconnect access origin defects console zones teleop overlay)
     add_test(NAME web_${name}
              COMMAND ${SAFENAV_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
     set_tests_properties(web_${name} PROPERTIES

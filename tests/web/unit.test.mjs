@@ -3,6 +3,7 @@
 // access mirror (against the access table of docs/security.md, restated in the test).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
+import { readFileSync } from 'node:fs';
 import { View } from '../../web/js/view.js';
 import { SeriesBuffer } from '../../web/js/series_buffer.js';
 import { rng, testSeed } from './harness.mjs';
@@ -103,7 +104,7 @@ test('series buffer keeps the newest samples in order and finds a time window', 
 // nobody else may hold it, 'none' = does not matter.
 const TABLE = {
   goal: ['operator', 'holder'], mission: ['operator', 'holder'], resume: ['operator', 'holder'],
-  set_initial_pose: ['operator', 'holder'], release: ['operator', 'holder'],
+  set_initial_pose: ['operator', 'holder'], release: ['operator', 'holder'], teleop: ['operator', 'holder'],
   cancel: ['operator', 'none'], pause: ['operator', 'none'],
   set_params: ['tuner', 'mine-or-free'], load_map: ['tuner', 'mine-or-free'],
   lease_release: ['operator', 'must-hold'], lease_handover: ['operator', 'must-hold'],
@@ -161,4 +162,23 @@ test('access: without a token file the hello role is final; offers, requests and
   assert.deepEqual(a.handoverTargets, [{ session: 's3', name: 'local' }], 'the holder is not its own target');
   a.onDisconnect();
   assert.match(a.why('estop'), /not connected/);
+});
+
+// ---- teleop.js and plot_history.js ---------------------------------------------------------
+test('teleop: every limit the server names (controller/teleop_filter.cpp) has a text for the operator', async () => {
+  const { LIMIT_TEXT } = await import('../../web/js/teleop.js');
+  const source = readFileSync(new URL('../../controller/teleop_filter.cpp', import.meta.url), 'utf8');
+  const names = [...source.matchAll(/return "([a-z_]+)";/g)].map((m) => m[1]);
+  assert.ok(names.length >= 10, `found ${names.length} limit names in teleop_filter.cpp`);
+  for (const n of names) assert.ok(LIMIT_TEXT[n], `no text for limit "${n}"`);
+});
+
+test('plot history: server columns become state-shaped samples, nulls kept as gaps', async () => {
+  const { historyStates } = await import('../../web/js/plot_history.js');
+  const h = { t: [1, 1.1, null], v: [0.1, 0.2, 0.3], v_cmd: [0.15, 0.25, 0], omega: [0, 0.1, 0], omega_cmd: [0, 0.2, 0],
+    min_clearance: [0.5, null, 1], z_safe: [0.3, 0.3, 0.3], V1: [2, 1.9, 0], solve_us: [3, 4, 0] };
+  const s = historyStates(h);
+  assert.equal(s.length, 2, 'a sample without a time is dropped');
+  assert.deepEqual(s[1], { t: 1.1, velocity: { v: 0.2, omega: 0.1 }, command: { v: 0.25, omega: 0.2 }, min_clearance: null, z_safe: 0.3, V1: 1.9, qp: { solve_us: 4 } });
+  assert.deepEqual(historyStates(null), []);
 });

@@ -8,7 +8,7 @@
 export const Role = Object.freeze({ viewer: 'viewer', operator: 'operator', tuner: 'tuner' });
 
 /** Ops that start or enable motion: operator role and the lease (a free lease is taken by the command). */
-const DRIVE_OPS = new Set(['goal', 'mission', 'resume', 'set_initial_pose', 'release']);
+const DRIVE_OPS = new Set(['goal', 'mission', 'resume', 'set_initial_pose', 'release', 'teleop']);
 const STOP_OPS = new Set(['cancel', 'pause']);
 const TUNE_OPS = new Set(['set_params', 'load_map']);
 
@@ -146,7 +146,7 @@ export class AccessState {
 }
 
 function opText(op) {
-  return { goal: 'sending a goal', mission: 'sending a mission', resume: 'resuming', set_initial_pose: 'setting the initial pose' }[op] ?? op;
+  return { goal: 'sending a goal', mission: 'sending a mission', resume: 'resuming', set_initial_pose: 'setting the initial pose', teleop: 'driving by hand' }[op] ?? op;
 }
 
 function objectOrNull(v) {

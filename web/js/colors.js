@@ -14,4 +14,5 @@ export const colors = Object.freeze({
   waypoint: '#facc15',
   waypointDone: '#a3a3a3',
   preview: '#f0abfc',
+  teleopLimit: '#fde047', // the obstacle that limited the last teleop command
 });

@@ -25,6 +25,9 @@ import { AccessState } from './access.js';
 import { ControlPanel } from './control_panel.js';
 import { SignIn, tokenStore } from './sign_in.js';
 import { applyGates } from './gates.js';
+import { Teleop, teleopLayer } from './teleop.js';
+import { ClearanceOverlay } from './clearance_overlay.js';
+import { fetchPlotHistory } from './plot_history.js';
 
 const STALE_AFTER_S = 1.0; // [s] no state frame for this long: robot greyed, status says stale
 const NOTICE_MS = 6000; // how long a refusal stays over the map
@@ -65,7 +68,15 @@ mapLayer.requestHeaders = tokenStore.headers;
 // Zones: drawn above the map, below everything the robot does (zones_panel.js). Its layer is
 // added first and its input attached once the input canvas exists.
 const zoneLayerRef = { name: 'zones', draw: (...a) => zones?.layer().draw(...a) };
-for (const layer of [mapLayer, zoneLayerRef, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
+const clearanceLayer = new ClearanceOverlay((meta) => {
+  const b = meta.bands;
+  $('clearance-legend').textContent = `clearance for robot_radius ${b.robot_radius.toFixed(2)} + z_safe ${b.z_safe.toFixed(2)} + margin ${b.margin.toFixed(2)} m:`
+    + ' red = kept out by the barriers, amber = no goal or route, green = goals and routes fit';
+  scene.invalidate('clearance');
+}, (text) => { $('clearance-legend').textContent = text; });
+clearanceLayer.requestHeaders = tokenStore.headers;
+for (const layer of [mapLayer, clearanceLayer, zoneLayerRef, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, teleopLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
+scene.setVisible('clearance', false);
 const inputCanvas = scene.addLayer(previewLayer, { className: 'input' });
 const zones = new ZonesPanel({
   shape: $('zone-shape'), kind: $('zone-kind'), value: $('zone-value'), list: $('zone-list'),
@@ -163,6 +174,10 @@ $('fit-btn').addEventListener('click', fitToMap);
 for (const box of document.querySelectorAll('.layer-toggle input')) {
   box.addEventListener('change', () => scene.setVisible(box.value, box.checked));
 }
+$('clearance-toggle').addEventListener('change', (e) => {
+  clearanceLayer.setShown(e.target.checked);
+  $('clearance-legend').hidden = !e.target.checked;
+});
 const followBtn = $('follow-btn');
 followBtn.addEventListener('click', () => followBtn.setAttribute('aria-pressed', String(followBtn.getAttribute('aria-pressed') !== 'true')));
 // No log line on the ack: the navigator's own event ("paused", "resumed") is the one entry.
@@ -181,6 +196,7 @@ window.addEventListener('keydown', (e) => {
   else if (key === 'h') setTool('pan');
   else if (key === 'z') setTool('zone');
   else if (key === 'f') fitToMap();
+  else if (key === 't') teleop.setArmed(!teleop.armed);
 });
 
 // ---- server messages --------------------------------------------------------------------
@@ -196,6 +212,7 @@ const signIn = new SignIn(conn, access, (level, text) => log.add(level, text), (
   status.setConnection(Status.CONNECTED, { ...conn.hello, role: ack.roles });
   if (ack.params_schema) params.setSchema(ack.params_schema);
   params.setEnabled(true);
+  loadPlotHistory();
   if (ack.map) {
     fitPending ||= mapLayer.meta?.image !== ack.map.image;
     mapLayer.setMap(ack.map);
@@ -220,6 +237,9 @@ function applyAccess() {
 setInterval(() => {
   if (access.inControl && conn.isOpen) conn.request('heartbeat').catch(() => {});
 }, HEARTBEAT_MS);
+
+const teleop = new Teleop({ button: $('teleop-btn'), speed: $('teleop-speed'), pad: $('teleop-pad'), knob: $('teleop-knob'), status: $('teleop-status') },
+  conn, access, (level, text) => log.add(level, text));
 
 // Gaining or losing control is said where the operator looks, not only in the log.
 let wasInControl = false;
@@ -269,6 +289,7 @@ conn.addEventListener('hello', (e) => {
   }
   params.setSchema(h.params_schema);
   params.setEnabled(true);
+  loadPlotHistory();
   // A reconnect may be to a restarted server with another map: always reload it.
   fitPending ||= mapLayer.meta?.image !== h.map?.image;
   mapLayer.setMap(h.map);
@@ -313,7 +334,7 @@ conn.addEventListener('state', (e) => {
   model.state = s;
   model.stateAt = performance.now();
   model.stale = false;
-  const layers = ['route', 'obstacles', 'goal', 'robot', 'mission'];
+  const layers = ['route', 'obstacles', 'goal', 'robot', 'mission', 'teleop'];
   if (s.scan) {
     model.scan = s.scan;
     layers.push('scan');
@@ -325,12 +346,13 @@ conn.addEventListener('state', (e) => {
   status.setState(s);
   missionPanel.showProgress($('mission-progress'), s);
   plots?.push(s);
+  teleop.show(s);
   log.setClock(s.t);
   navPanel.update(s);
   estop.show(Boolean(s.estop?.engaged), s.estop?.reason ?? '', conn.isOpen);
   if (!s.estop?.engaged) clearNotice('estop');
   if (s.fault) chip('nav-chip', `nav: ${s.nav ?? '?'} (${s.fault}: press resume)`, 'error');
-  else chip('nav-chip', `nav: ${s.nav ?? '?'}`, s.nav === 'estop' || s.nav === 'failed' ? 'error' : s.nav === 'driving' || s.nav === 'planning' ? 'active' : s.nav === 'reached' ? 'ok' : 'idle');
+  else chip('nav-chip', `nav: ${s.nav ?? '?'}`, s.nav === 'estop' || s.nav === 'failed' ? 'error' : s.nav === 'driving' || s.nav === 'planning' || s.nav === 'teleop' ? 'active' : s.nav === 'reached' ? 'ok' : 'idle');
   chip('mode-chip', `mode: ${s.mode ?? '?'}`, s.mode === 'z2' ? 'warn' : 'ok');
   if (s.nav !== lastNav && lastNav !== null) log.add(s.nav === 'failed' ? 'error' : 'info', `navigation: ${lastNav} → ${s.nav}`);
   lastNav = s.nav;
@@ -352,14 +374,37 @@ setInterval(() => {
   status.setAge(model.state?.seq ?? null, ageS, stale);
 }, 250);
 
+// The server's kept plot history, once per connection (and after signing in): a reload keeps it.
+let plotHistory = null; // the newest fetch (the plots may load after it)
+let plotHistoryLoads = 0; // histories put into the plots (tests)
+function loadPlotHistory() {
+  plotHistory = fetchPlotHistory(tokenStore.headers()).catch((e) => {
+    log.add('warn', `plot history unavailable: ${e.message}`);
+    return [];
+  });
+  plotHistory.then((states) => {
+    if (!plots) return;
+    plots.loadHistory(states);
+    plotHistoryLoads++;
+  });
+}
+
 // Plots load separately so a missing uPlot costs the plots, not the map and the stop button.
 import('./plots.js').then(({ Plots }) => {
   plots = new Plots($('plots'), { pause: $('plots-pause'), window: $('plots-window'), signals: $('plots-signals') });
+  plotHistory?.then((states) => {
+    plots.loadHistory(states);
+    plotHistoryLoads++;
+  });
 }, (e) => {
   $('plots-status').dataset.level = 'error';
   $('plots-status').textContent = `plots unavailable: could not load uPlot (${e.message})`;
 });
 
 // Handle for tests and the browser console (read-only use).
-window.safenav = { view, model, scene, mapLayer, zones, conn, colors, access, log, get plots() { return plots; } };
+window.safenav = {
+  view, model, scene, mapLayer, zones, clearanceLayer, teleop, conn, colors, access, log,
+  get plots() { return plots; },
+  get plotHistoryLoads() { return plotHistoryLoads; },
+};
 conn.start();

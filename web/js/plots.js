@@ -243,6 +243,23 @@ export class Plots {
     if (!this.#timer) this.#timer = setTimeout(() => requestAnimationFrame(() => this.#redraw()), this.#window > 60 ? REDRAW_LONG_MS : REDRAW_MS);
   }
 
+  /** Puts the server's kept samples (oldest first) before the live ones, so a reload gets its
+   * history back; samples at or after the first live one are left out (the page has them). */
+  loadHistory(states) {
+    if (!Array.isArray(states) || states.length === 0) return;
+    for (const c of this.#charts) {
+      const live = c.buffer.since(-Infinity).map((col) => Array.from(col));
+      const firstLive = live[0].length ? live[0][0] : Infinity;
+      c.buffer.clear();
+      for (const s of states) if (s.t < firstLive) c.buffer.push([s.t, ...c.def.pick(s)]);
+      for (let j = 0; j < live[0].length; j++) c.buffer.push(live.map((col) => col[j]));
+    }
+    const newest = states[states.length - 1].t;
+    if (!(newest <= this.#lastT)) this.#lastT = newest;
+    this.#dirty = true;
+    if (!this.#paused) this.#redraw();
+  }
+
   #redraw() {
     this.#timer = 0;
     if (!this.#dirty || this.#paused) return;
