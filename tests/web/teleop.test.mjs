@@ -10,7 +10,7 @@ import { test, after, before } from 'node:test';
 import assert from 'node:assert/strict';
 import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { startServer, openPage, screenshot, waitConnectedWithMap, waits } from './harness.mjs';
+import { startServer, openPage, screenshot, waitConnectedWithMap, waits, http } from './harness.mjs';
 
 // With SAFENAV_DOC_SHOTS set, the map panel's screenshots also go to docs/ui/ (docs/ui.md).
 const docShots = process.env.SAFENAV_DOC_SHOTS ? join(dirname(fileURLToPath(import.meta.url)), '../../docs/ui') : null;
@@ -142,16 +142,27 @@ test('teleop: the pad (pointer) and a gamepad stick give commands; full speed at
     await page.evaluate(() => { navigator.getGamepads = () => []; });
 
     // Full speed straight ahead from the most open point until something limits the command.
-    await page.selectOption('#teleop-speed', 'fast');
-    await page.keyboard.down('w');
-    await page.waitForFunction(() => ['braking_bound', 'barrier', 'infeasible'].includes(window.__frames.at(-1)?.teleop?.limit),
-      null, { timeout: waits.driveMs });
-    await page.locator('#teleop-status[data-level="warn"]').filter({ hasText: 'limited by' }).waitFor();
-    await shot(page, 'teleop-limited', '.map-panel');
-    // Keep pushing for a while against the wall.
-    await page.waitForFunction(() => window.__frames.filter((f) => f.teleop?.limit === 'braking_bound' || f.teleop?.limit === 'barrier').length > 40,
-      null, { timeout: waits.driveMs });
-    await page.keyboard.up('w');
+    // The commands come from this test over HTTP (POST /api/v1/teleop, 10 Hz) while the armed
+    // page shows what the server did: a browser starved of CPU on a loaded machine fires its
+    // 100 ms timer late, and the server then rightly stops between its commands (part 2).
+    await page.locator('#release-control-btn').click();
+    await page.waitForFunction(() => window.safenav.access.holder === null);
+    let driving = true;
+    const driver = (async () => {
+      while (driving) {
+        await http(server.url, '/api/v1/teleop', { method: 'POST', body: { v: 0.8, omega: 0 } }).catch(() => {});
+        await new Promise((r) => setTimeout(r, 100));
+      }
+    })();
+    try {
+      await page.waitForFunction(() => window.__frames.filter((f) => ['braking_bound', 'barrier', 'infeasible'].includes(f.teleop?.limit)).length > 40,
+        null, { timeout: waits.driveMs });
+      await page.locator('#teleop-status[data-level="warn"]').filter({ hasText: 'limited by' }).waitFor();
+      await shot(page, 'teleop-limited', '.map-panel');
+    } finally {
+      driving = false;
+      await driver;
+    }
     const frames = await page.evaluate(() => window.__frames);
     const limited = frames.filter((f) => f.teleop && f.teleop.limit !== 'none' && f.teleop.limit !== 'acceleration');
     assert.ok(limited.some((f) => Array.isArray(f.teleop.obstacle)), 'the limiting obstacle is named with its position');

@@ -75,7 +75,7 @@ const clearanceLayer = new ClearanceOverlay((meta) => {
   scene.invalidate('clearance');
 }, (text) => { $('clearance-legend').textContent = text; });
 clearanceLayer.requestHeaders = tokenStore.headers;
-for (const layer of [mapLayer, clearanceLayer, zoneLayerRef, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, teleopLayer, robotLayer, scaleLayer]) scene.addLayer(layer);
+for (const layer of [mapLayer, clearanceLayer, zoneLayerRef, routeLayer, obstaclesLayer, scanLayer, missionLayer, goalLayer, robotLayer, teleopLayer, scaleLayer]) scene.addLayer(layer);
 scene.setVisible('clearance', false);
 const inputCanvas = scene.addLayer(previewLayer, { className: 'input' });
 const zones = new ZonesPanel({

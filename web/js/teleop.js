@@ -56,6 +56,8 @@ export class Teleop {
     this.#access = access;
     this.#log = log;
     parts.button.addEventListener('click', () => this.setArmed(!this.armed));
+    // A focused list would take the arrow keys (and W/S as type-ahead): hand them back at once.
+    parts.speed?.addEventListener('change', () => parts.speed.blur());
     window.addEventListener('keydown', (e) => this.#key(e, true));
     window.addEventListener('keyup', (e) => this.#key(e, false));
     // A key released while the page had no focus never sends keyup: let go of everything.
@@ -211,7 +213,8 @@ export class Teleop {
   }
 }
 
-/** The obstacle that limited the last teleop command, ringed on the map, with a line from the robot. */
+/** The obstacle that limited the last teleop command, ringed on the map (above the robot: it is
+ *  often right beside it), with a dashed line from the robot. */
 export const teleopLayer = {
   name: 'teleop',
   draw(ctx, view, model) {
@@ -229,8 +232,9 @@ export const teleopLayer = {
     ctx.lineTo(o.x, o.y);
     ctx.stroke();
     ctx.setLineDash([]);
+    ctx.lineWidth = 3;
     ctx.beginPath();
-    ctx.arc(o.x, o.y, 9, 0, 2 * Math.PI);
+    ctx.arc(o.x, o.y, 8, 0, 2 * Math.PI);
     ctx.stroke();
   },
 };
