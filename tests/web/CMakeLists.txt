@@ -16,6 +16,9 @@ if(TARGET safenav AND SAFENAV_NODE)
       RESOURCE_LOCK safenav_browser
       ENVIRONMENT "SAFENAV_BIN=$<TARGET_FILE:safenav>;SAFENAV_WEB_ROOT=${CMAKE_SOURCE_DIR}/web;SAFENAV_WEB_ARTIFACTS=${artifacts};SAFENAV_CHROMIUM=${SAFENAV_CHROMIUM}")
   endforeach()
+  # Two browsers and two servers each, one of them driving to a wall: 50-170 s on an idle
+  # 2-core machine, 240 s and more at load average 28.
+  set_tests_properties(web_teleop web_overlay PROPERTIES TIMEOUT 600)
 endif()
 
 # Browser-free checks of the UI modules (view transform, plot buffer, syntax): run in every build.
