@@ -91,7 +91,7 @@ enum class FilterLimit : std::uint8_t {
   Barrier,       ///< a barrier row (zeroing or reciprocal CBF) of an obstacle capped the speed
   Recovery,      ///< outside the safe set: recovery_speed caps the speed
   Acceleration,  ///< the base cannot change its speed or yaw rate that fast in one period
-  SpeedLimit,    ///< max_speed (or max_reverse_speed > 0) reached
+  SpeedLimit,    ///< max_speed, a speed zone's limit (or max_reverse_speed > 0) reached
   NoReverse,     ///< backing up asked for, but max_reverse_speed = 0 (the laser sees no rear)
   YawRate,       ///< max_yaw_rate reached
   Infeasible,    ///< no reachable speed keeps the braking distance: braking

@@ -163,7 +163,7 @@ FilterOutput Controller::filter(const ControlInput& in, const Twist2& nominal) {
     } else if (recovering && v >= p.recovery_speed - kActive) {
       limit = FilterLimit::Recovery;
       obstacle = env.most_violated;
-    } else if (v >= p.max_speed - kActive) {
+    } else if (v >= std::min(p.max_speed, in.speed_limit) - kActive) {
       limit = FilterLimit::SpeedLimit;
     } else {
       limit = FilterLimit::Acceleration;

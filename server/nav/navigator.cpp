@@ -411,6 +411,7 @@ Twist2 Navigator::teleop_step(const hardware::BaseState& base, bool inputs_ok, d
   in.command_delay = params_.controller.actuation_delay + std::max(0.0, t - base.stamp);
   in.scan_age = std::max(0.0, base.stamp - impl_->scan_stamp);
   in.sent_commands = impl_->sent_commands();
+  in.speed_limit = speed_zone_limit(base.velocity, t);  // speed zones cap a driver too
   const controller::FilterOutput f = impl_->controller.filter(in, teleop_request_);
   out = f.control;
   teleop_limit_ = controller::to_string(f.limit);

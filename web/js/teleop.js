@@ -24,7 +24,7 @@ export const LIMIT_TEXT = {
   barrier: 'a barrier (CBF) row of an obstacle',
   recovery: 'recovery speed: the robot is inside z_safe',
   acceleration: 'the acceleration limit',
-  speed_limit: 'max_speed',
+  speed_limit: 'max_speed or a speed zone',
   no_reverse: 'no reversing: max_reverse_speed = 0 (the laser cannot see behind)',
   yaw_rate: 'max_yaw_rate',
   infeasible: 'braking: no speed keeps the braking distance',
