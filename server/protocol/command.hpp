@@ -43,6 +43,7 @@ enum class Op {
   RecordStop,       ///< stop it
   SetPoseEstimate,  ///< localization: "2D pose estimate" (pose + optional std devs)
   GlobalLocalization,  ///< localization: uniform spread over the map's free space
+  Teleop,              ///< drive by hand: {v, omega} through the safety filter, valid 0.5 s
 };
 
 /// True for the ops the network front end handles with the access controller itself (they
@@ -77,6 +78,7 @@ struct Command {
   double rate_hz{protocol::kDefaultRateHz};     ///< subscribe, kMinRateHz..kMaxRateHz
   double sigma_xy{NAN};   ///< set_pose_estimate [m] per axis, NaN = the filter's default
   double sigma_yaw{NAN};  ///< set_pose_estimate [rad], NaN = the filter's default
+  Twist2 twist;  ///< teleop [m/s, rad/s], |v| <= kMaxTeleopSpeed, |omega| <= kMaxTeleopYawRate
 };
 
 /// Why a message was refused; `id` and `op` are echoed when they could be read.

@@ -36,6 +36,10 @@ inline constexpr double kMaxYaw = 100.0;
 /// [m] / [rad] Largest standard deviations a set_pose_estimate may give.
 inline constexpr double kMaxPoseSigmaXy = 10.0;
 inline constexpr double kMaxPoseSigmaYaw = 3.14159265358979323846;
+/// Largest |v| [m/s] and |omega| [rad/s] a teleop command may ask for: beyond any base, so a
+/// larger number is a client bug (the safety filter clamps to the configured limits anyway).
+inline constexpr double kMaxTeleopSpeed = 2.0;
+inline constexpr double kMaxTeleopYawRate = 4.0;
 
 namespace op {
 inline constexpr std::string_view kGoal = "goal";
@@ -63,6 +67,7 @@ inline constexpr std::string_view kLeaseDecline = "lease_decline";
 inline constexpr std::string_view kLeaseRequest = "lease_request";
 inline constexpr std::string_view kRecordStart = "record_start";
 inline constexpr std::string_view kRecordStop = "record_stop";
+inline constexpr std::string_view kTeleop = "teleop";
 }  // namespace op
 
 namespace type {

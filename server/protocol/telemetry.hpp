@@ -18,7 +18,16 @@ inline constexpr int kMaxTelemetryRoute = 256;
 inline constexpr int kMaxTextLength = 160;
 inline constexpr int kMaxTelemetryTracks = 16;
 
-enum class NavState : std::uint8_t { Idle, Planning, Driving, Paused, Reached, Failed, EStop };
+enum class NavState : std::uint8_t {
+  Idle,
+  Planning,
+  Driving,
+  Paused,
+  Reached,
+  Failed,
+  EStop,
+  Teleop,  ///< an operator drives by hand (a goal, if any, is paused meanwhile)
+};
 const char* to_string(NavState state);
 
 /// A fixed-capacity, NUL-terminated string for frames and events.
@@ -116,6 +125,14 @@ struct TelemetryFrame {
   bool has_target{false};        ///< driving a route: `target` is what the controller steers to
   Pose2 target;                  ///< the controller's target (map frame): a waypoint or the carrot
   bool target_is_carrot{false};  ///< the target is the look-ahead point on the route
+  // Teleop (sent as "teleop" while active; issue 19 item 1). The command sent is `command`.
+  bool teleop{false};
+  Twist2 teleop_request;             ///< what the operator asked for
+  const char* teleop_limit{"none"};  ///< static string from to_string(FilterLimit)
+  bool teleop_has_obstacle{false};   ///< the limit came from one obstacle, at teleop_obstacle
+  double teleop_obstacle_x{0.0};     ///< [m] map frame
+  double teleop_obstacle_y{0.0};     ///< [m] map frame
+  double teleop_expires_in{0.0};     ///< [s] until the robot stops unless a command renews it
 };
 
 /// The "state" message; the scan is included only when `with_scan`.

@@ -47,6 +47,7 @@ const std::vector<AccessRule>& table() {
       // set_initial_pose.
       {set_pose_estimate, "set_pose_estimate", false, {kOperator}, LeaseRule::holder, false},
       {global_localization, "global_localization", false, {kOperator}, LeaseRule::holder, false},
+      {teleop, "teleop", false, {kOperator}, LeaseRule::holder, false},
   };
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (static_cast<std::size_t>(rows[i].op) != i) {

@@ -41,6 +41,7 @@ enum class Operation : std::uint8_t {
   record,               ///< start or stop the MCAP recording of the run
   set_pose_estimate,    ///< localization: a pose estimate (can start motion: resumes a goal)
   global_localization,  ///< localization: spread the particles over the whole map
+  teleop,               ///< drive by hand through the safety filter (a velocity command)
 };
 
 /// What the control lease must look like for an operation to go ahead.

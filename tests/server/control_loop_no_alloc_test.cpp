@@ -1,4 +1,5 @@
-// The control loop's cycle never touches the heap: idle, planning, driving and arriving. The
+// The control loop's cycle never touches the heap: idle, planning, driving, arriving and
+// driving by hand (teleop through the safety filter, then its expiry). The
 // real ControlLoop runs on its thread with the simulated devices, the planner worker, the
 // localization thread (laser localization in the loop) and a goal;
 // operator new counts per thread, and the loop's wake-up hook (called once per cycle, on the
@@ -143,6 +144,17 @@ void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // a few cycles after arriving
+  // Then driving by hand: teleop at 10 Hz for 1.5 s (the safety filter every cycle), then the
+  // command expires.
+  const bool reached = loop.nav_state() == NavState::Reached;
+  for (int i = 0; i < 15; ++i) {
+    NavCommand teleop;
+    teleop.op = NavOp::Teleop;
+    teleop.twist = {0.3, 0.2};
+    loop.submit(teleop);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // expired: stopped
   loop.stop();
   planner.stop();
   consuming.store(false);
@@ -156,12 +168,15 @@ void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones) {
       states += std::to_string(i) + ":" + to_string(records[i].state) + " ";
   }
   ASSERT_TRUE(drove) << "the robot never drove; events: " << events << "states: " << states;
-  EXPECT_EQ(loop.nav_state(), NavState::Reached);
+  EXPECT_TRUE(reached);
+  EXPECT_NE(loop.nav_state(), NavState::Teleop) << "teleop expired";
   ASSERT_GT(count, 20u);
   int driving = 0;
+  int teleop = 0;
   // Cycle 0 includes the thread's start-up; from then on not one allocation.
   for (std::size_t i = 1; i < count; ++i) {
     driving += records[i].state == NavState::Driving ? 1 : 0;
+    teleop += records[i].state == NavState::Teleop ? 1 : 0;
     EXPECT_EQ(records[i].allocations, 0)
         << "cycle " << i << " (state " << to_string(records[i].state) << ") allocated";
   }
@@ -172,6 +187,7 @@ void expect_allocation_free(std::shared_ptr<const maps::ZoneSet> zones) {
   // Every cycle offered its frame to the ring (taken or, if the consumer lagged, dropped).
   EXPECT_EQ(ring.pushed() + ring.dropped(), loop.stats().cycles);
   EXPECT_GT(ring.pushed(), 20u);
+  EXPECT_GT(teleop, 10);
 }
 
 }  // namespace

@@ -34,7 +34,8 @@ const std::vector<Operation> kAllOps = {auth,
                                         lease_decline,
                                         record,
                                         set_pose_estimate,
-                                        global_localization};
+                                        global_localization,
+                                        teleop};
 
 // The policy from the issue: viewer watches; operator drives (goals, missions, cancel, pause,
 // resume, initial pose, the lease, releasing the e-stop, and (issue #18) starting and stopping
@@ -62,7 +63,8 @@ std::set<Operation> expected_for(Role role) {
               lease_decline,
               record,
               set_pose_estimate,
-              global_localization};
+              global_localization,
+              teleop};
     case Role::tuner:
       return {auth, watch, estop, set_params, load_map, lease_decline};
   }

@@ -15,4 +15,5 @@ export const colors = Object.freeze({
   waypointDone: '#a3a3a3',
   preview: '#f0abfc',
   covariance: '#a3e635', // the localization's 2-sigma position ellipse at the robot
+  teleopLimit: '#fde047', // the obstacle that limited the last teleop command
 });
