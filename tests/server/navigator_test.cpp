@@ -26,20 +26,7 @@ using ::testing::HasSubstr;
 constexpr double kDt = 0.025;
 
 using testing::base_at;
-
-// A scan with no return at all (open field), stamped just now.
-hardware::LaserScan empty_scan(double t, std::uint64_t seq) {
-  hardware::LaserScan s;
-  s.sequence = seq;
-  s.stamp = t - 0.025;
-  s.scan_period = 0.025;
-  s.angle_min = -2.0;
-  s.angle_increment = 4.0 / 400;
-  s.range_min = 0.02;
-  s.range_max = 30.0;
-  s.ranges.assign(401, std::numeric_limits<float>::infinity());
-  return s;
-}
+using testing::open_field_scan;
 
 struct Fixture {
   ServerParams params;
@@ -50,7 +37,7 @@ struct Fixture {
 
   Twist2 step(const Pose2& pose, bool with_scan = true) {
     t += kDt;
-    const auto scan = empty_scan(t, seq++);
+    const auto scan = open_field_scan(t, seq++);
     return nav.step(t, base_at(pose, t), with_scan ? &scan : nullptr, &frame);
   }
   void goal(const Pose2& g) {
@@ -164,7 +151,7 @@ TEST(Navigator, StaleOrMissingScanStopsTheRobot) {
   EXPECT_THAT(f.events(), HasSubstr("robot stopped"));
   // An old scan (older than two laser periods) is as bad as none.
   f.t += kDt;
-  const auto old = empty_scan(f.t - 1.0, f.seq++);
+  const auto old = open_field_scan(f.t - 1.0, f.seq++);
   EXPECT_EQ(f.nav.step(f.t, base_at({}, f.t), &old, &f.frame).v, 0.0);
 }
 
@@ -202,7 +189,7 @@ TEST(Navigator, LostBaseLinkPausesTheGoalUntilAnOperatorResumes) {
   for (int i = 0; i < 20; ++i) f.step({});
   for (int i = 0; i < 40; ++i) {  // link lost for 1 s
     f.t += kDt;
-    auto scan = empty_scan(f.t, f.seq++);
+    auto scan = open_field_scan(f.t, f.seq++);
     auto lost = base_at({}, f.t);
     lost.link = hardware::LinkState::Lost;
     EXPECT_EQ(f.nav.step(f.t, lost, &scan, &f.frame).v, 0.0);
@@ -223,19 +210,19 @@ TEST(Navigator, LostOrNonFiniteBaseStateStopsTheRobot) {
   f.answer_straight();
   for (int i = 0; i < 20; ++i) f.step({});
   f.t += kDt;
-  auto scan = empty_scan(f.t, f.seq++);
+  auto scan = open_field_scan(f.t, f.seq++);
   auto lost = base_at({}, f.t);
   lost.link = hardware::LinkState::Lost;
   EXPECT_EQ(f.nav.step(f.t, lost, &scan, &f.frame).v, 0.0);
   EXPECT_THAT(f.events(), HasSubstr("base link"));
   f.t += kDt;
-  scan = empty_scan(f.t, f.seq++);
+  scan = open_field_scan(f.t, f.seq++);
   auto nan = base_at({std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0}, f.t);
   const Twist2 cmd = f.nav.step(f.t, nan, &scan, &f.frame);
   EXPECT_EQ(cmd.v, 0.0);
   EXPECT_TRUE(std::isfinite(f.frame.pose.x));
   f.t += kDt;
-  scan = empty_scan(f.t, f.seq++);
+  scan = open_field_scan(f.t, f.seq++);
   EXPECT_EQ(f.nav.step(f.t, base_at({}, f.t - 1.0), &scan, &f.frame).v, 0.0);  // stale state
 }
 

@@ -24,21 +24,9 @@ namespace {
 
 using testing::base_at;
 using ::testing::HasSubstr;
+using testing::open_field_scan;
 
 constexpr double kDt = 0.025;
-
-hardware::LaserScan open_field_scan(double t, std::uint64_t seq) {
-  hardware::LaserScan s;
-  s.sequence = seq;
-  s.stamp = t - 0.025;
-  s.scan_period = 0.025;
-  s.angle_min = -2.0;
-  s.angle_increment = 4.0 / 400;
-  s.range_min = 0.02;
-  s.range_max = 30.0;
-  s.ranges.assign(401, std::numeric_limits<float>::infinity());
-  return s;
-}
 
 struct Fixture {
   ServerParams params;
