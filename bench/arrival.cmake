@@ -29,9 +29,8 @@ set_tests_properties(arrival.subset PROPERTIES LABELS "server;integration" TIMEO
 
 # The same subset on the simulated real base (50 ms delay, lag, drifting odometry, late laser):
 # only safety is asserted (zero violations and collisions); what it reaches is reported. No
-# minimum yet: on odometry alone the drift decides (office-s101 0/3 on this subset); with laser
-# localization in the loop the same pairs were all reached (docs/benchmarks.md "Arrival", "Real
-# base"), so assert a minimum here once localization in the offline loop is on.
+# minimum: on odometry alone the drift decides (office-s101 0/3 on this subset); the minimum is
+# asserted below, with laser localization in the loop (docs/benchmarks.md "Arrival").
 add_test(NAME arrival.subset_real_base
          COMMAND safenav-arrival --families real,office,hall --seeds 101 --pairs 3
                  --only "nav2_depot|aws_small_house|office|hall" --min-reached 0
@@ -39,10 +38,10 @@ add_test(NAME arrival.subset_real_base
 set_tests_properties(arrival.subset_real_base PROPERTIES LABELS "server;integration" TIMEOUT 300)
 
 # The same subset with laser localization in the loop (issue #17): zero violations and
-# collisions asserted; reached % against arrival.subset_real_base in docs/benchmarks.md.
+# collisions, and at least 2 of 3 goals on every map (the ideal base's floor; it reached 12/12).
 add_test(NAME arrival.subset_real_base_localized
          COMMAND safenav-arrival --families real,office,hall --seeds 101 --pairs 3
-                 --only "nav2_depot|aws_small_house|office|hall" --min-reached 0
+                 --only "nav2_depot|aws_small_house|office|hall" --min-reached 60
                  --smooth 1.22 --localization)
 set_tests_properties(arrival.subset_real_base_localized PROPERTIES LABELS "server;integration"
                      TIMEOUT 300)
