@@ -404,6 +404,7 @@ setInterval(() => {
 let plotHistory = null; // the newest fetch (the plots may load after it)
 let plotHistoryLoads = 0; // histories put into the plots (tests)
 function loadPlotHistory() {
+  if (replayMode) return; // a recording has its own timeline; the replay server keeps no history
   plotHistory = fetchPlotHistory(tokenStore.headers()).catch((e) => {
     log.add('warn', `plot history unavailable: ${e.message}`);
     return [];
