@@ -19,6 +19,10 @@ if(TARGET safenav AND SAFENAV_NODE)
   # Two browsers and two servers each, one of them driving to a wall: 50-170 s on an idle
   # 2-core machine, 240 s and more at load average 28.
   set_tests_properties(web_teleop web_overlay PROPERTIES TIMEOUT 600)
+  # These two wait on the page's timers (teleop's 100 ms send loop, the replay's seek) with 45 s
+  # bounds; beside the CPU-heavy tests of the other ctest slot they starved past them twice in
+  # the full Release run while passing alone, so they run with nothing else beside them.
+  set_tests_properties(web_teleop web_recording PROPERTIES RUN_SERIAL TRUE)
 endif()
 
 # Browser-free checks of the UI modules (view transform, plot buffer, syntax): run in every build.
