@@ -145,7 +145,16 @@ test('teleop: the pad (pointer) and a gamepad stick give commands; full speed at
     // The commands come from this test over HTTP (POST /api/v1/teleop, 10 Hz) while the armed
     // page shows what the server did: a browser starved of CPU on a loaded machine fires its
     // 100 ms timer late, and the server then rightly stops between its commands (part 2).
-    await page.locator('#release-control-btn').click();
+    // A pad or stick command the starved page sends late re-takes the lease after the click (a
+    // teleop command takes a free lease, like a goal): release again until it stays released.
+    for (let i = 0; i < 20; i++) {
+      try {
+        await page.locator('#release-control-btn').click({ timeout: 2000 });
+        await page.waitForFunction(() => window.safenav.access.holder === null, null, { timeout: 2000 });
+        await page.waitForTimeout(500);
+        if (await page.evaluate(() => window.safenav.access.holder === null)) break;
+      } catch { /* not released yet (or the button not enabled yet): try again */ }
+    }
     await page.waitForFunction(() => window.safenav.access.holder === null);
     let driving = true;
     const driver = (async () => {
