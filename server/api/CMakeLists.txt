@@ -4,6 +4,7 @@
 add_library(safenav_api STATIC
   access_gate.cpp
   ws_server.cpp
+  file_mount.cpp
   ws_session.cpp
   http_api.cpp
   plot_history.cpp

@@ -6,6 +6,7 @@
 // playback requests into the player's Control (pause, speed, seek).
 
 #include "server/api/replay_server.hpp"
+#include "server/api/file_mount.hpp"
 
 #include <libwebsockets.h>
 #include <linux/sockios.h>
@@ -609,19 +610,6 @@ int replay_http(lws* wsi, lws_callback_reasons reason, void* user, void* in, std
     default:
       return lws_callback_http_dummy(wsi, reason, user, in, len);
   }
-}
-
-lws_http_mount file_mount(const char* mountpoint, const std::string& origin) {
-  lws_http_mount m{};
-  m.mountpoint = mountpoint;
-  m.mountpoint_len = static_cast<unsigned char>(std::strlen(mountpoint));
-  m.origin = origin.c_str();
-  m.def = "index.html";
-  m.origin_protocol = LWSMPRO_FILE;
-  m.cache_max_age = 0;
-  m.cache_reusable = 0;
-  m.cache_revalidate = 1;
-  return m;
 }
 
 }  // namespace
